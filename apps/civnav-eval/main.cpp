@@ -1,0 +1,318 @@
+// civnav-eval: a recorded run and its ground truth -> report.md, CSV tables and PNG plots.
+//
+//   civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR
+//
+// This stream: displacement. Truth from GT_DISPLACEMENT / GT_CHAIN (civnav-sim), estimates
+// from CIVNAV_DISPLACEMENT (per-frame solves), CIVNAV_DISPLACEMENT_TRACK (EKF) and CIVNAV_CHAIN.
+// Both logs may be the same file. Estimates are matched to the truth by module and utime.
+#include <lcm/lcm-cpp.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include "civnav/convert/displacement.h"
+#include "civnav/core/csv.h"
+#include "civnav/plot/plot.h"
+#include "civnav/runtime/program.h"
+
+namespace {
+
+using civnav::displacement::Matrix6;
+using civnav::displacement::Vector6;
+namespace fs = std::filesystem;
+
+const char* const kNames[6] = {"x", "y", "z", "theta", "phi", "psi"};
+const char* const kUnits[6] = {"m", "m", "m", "rad", "rad", "rad"};
+
+struct Estimate {
+  Vector6 pose;
+  Matrix6 cov;
+  int status;
+};
+using Key = std::pair<int, int64_t>;  // module (or station), utime
+
+struct Logs {
+  std::map<Key, Vector6> truth, truth_chain;
+  std::map<Key, Estimate> solve, ekf, chain;
+};
+
+template <class T>
+bool Decode(const lcm::LogEvent* ev, T* msg) {
+  return msg->decode(ev->data, 0, ev->datalen) == ev->datalen &&
+         civnav::runtime::Validate(*msg).empty();
+}
+
+void Read(const std::string& path, bool truth, Logs* logs, uint64_t* bad) {
+  lcm::LogFile log(path, "r");
+  if (!log.good()) throw std::runtime_error("cannot read log '" + path + "'");
+  while (const lcm::LogEvent* ev = log.readNextEvent()) {
+    if (truth && ev->channel == "GT_DISPLACEMENT") {
+      civnav::displacement_t m;
+      if (!Decode(ev, &m)) { ++*bad; continue; }
+      logs->truth[{m.module, m.utime}] = civnav::convert::PoseOf(m);
+    } else if (truth && ev->channel == "GT_CHAIN") {
+      civnav::chain_t m;
+      if (!Decode(ev, &m)) { ++*bad; continue; }
+      for (const auto& s : m.stations) {
+        Vector6 p;
+        for (int i = 0; i < 6; ++i) p[i] = s.pose[i];
+        logs->truth_chain[{s.station, m.utime}] = p;
+      }
+    } else if (!truth && (ev->channel == "CIVNAV_DISPLACEMENT" ||
+                          ev->channel == "CIVNAV_DISPLACEMENT_TRACK")) {
+      civnav::displacement_t m;
+      if (!Decode(ev, &m)) { ++*bad; continue; }
+      auto& dst = ev->channel == "CIVNAV_DISPLACEMENT" ? logs->solve : logs->ekf;
+      dst[{m.module, m.utime}] = {civnav::convert::PoseOf(m), civnav::convert::CovarianceOf(m),
+                                  m.status};
+    } else if (!truth && ev->channel == "CIVNAV_CHAIN") {
+      civnav::chain_t m;
+      if (!Decode(ev, &m)) { ++*bad; continue; }
+      for (const auto& s : m.stations) {
+        Estimate e;
+        for (int i = 0; i < 6; ++i) {
+          e.pose[i] = s.pose[i];
+          for (int j = 0; j < 6; ++j) e.cov(i, j) = s.covariance[i][j];
+        }
+        e.status = 0;
+        logs->chain[{s.station, m.utime}] = e;
+      }
+    }
+  }
+}
+
+// Chi-square quantiles for the 95% two-sided band of the mean NEES over N samples of d dof:
+// N * mean ~ chi2(N d); Wilson-Hilferty approximation.
+std::pair<double, double> NeesBand(int dof, size_t n) {
+  const double k = static_cast<double>(dof) * static_cast<double>(n);
+  const double a = 2.0 / (9.0 * k);
+  auto quantile = [&](double z) { return k * std::pow(1 - a + z * std::sqrt(a), 3); };
+  return {quantile(-1.959964) / static_cast<double>(n), quantile(1.959964) / static_cast<double>(n)};
+}
+
+struct Stats {
+  std::string name;
+  size_t n = 0;
+  Vector6 sum_sq = Vector6::Zero();
+  Vector6 sum = Vector6::Zero();
+  Vector6 sum_var = Vector6::Zero();
+  double nees3 = 0;  // x, y, psi: what the spots determine directly
+  double nees6 = 0;
+  std::vector<double> t_s;
+  std::vector<Vector6> err, sigma;
+
+  void Add(double t, const Vector6& e, const Matrix6& c) {
+    ++n;
+    sum += e;
+    sum_sq += e.cwiseProduct(e);
+    for (int i = 0; i < 6; ++i) sum_var[i] += c(i, i);
+    const int idx[3] = {0, 1, 5};
+    Eigen::Matrix3d c3;
+    Eigen::Vector3d e3;
+    for (int i = 0; i < 3; ++i) {
+      e3[i] = e[idx[i]];
+      for (int j = 0; j < 3; ++j) c3(i, j) = c(idx[i], idx[j]);
+    }
+    nees3 += e3.dot(c3.ldlt().solve(e3));
+    nees6 += e.dot(c.ldlt().solve(e));
+    t_s.push_back(t);
+    err.push_back(e);
+    Vector6 s;
+    for (int i = 0; i < 6; ++i) s[i] = std::sqrt(std::max(0.0, c(i, i)));
+    sigma.push_back(s);
+  }
+  double Rmse(int i) const { return n ? std::sqrt(sum_sq[i] / n) : NAN; }
+  double MeanSigma(int i) const { return n ? std::sqrt(sum_var[i] / n) : NAN; }
+};
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s << std::setprecision(4) << v;
+  return s.str();
+}
+
+void WriteStats(const std::vector<const Stats*>& all, civnav::CsvWriter* csv, std::ostream& md) {
+  md << "| estimate | frames | parameter | RMSE | mean error | RMS reported sigma | RMSE / sigma |\n"
+        "|---|---|---|---|---|---|---|\n";
+  for (const Stats* s : all) {
+    for (int i = 0; i < 6; ++i) {
+      const double mean = s->n ? s->sum[i] / s->n : NAN;
+      md << "| " << s->name << " | " << s->n << " | " << kNames[i] << " (" << kUnits[i] << ") | "
+         << Num(s->Rmse(i)) << " | " << Num(mean) << " | " << Num(s->MeanSigma(i)) << " | "
+         << Num(s->Rmse(i) / s->MeanSigma(i)) << " |\n";
+      csv->Begin().Str(s->name).Int(static_cast<int64_t>(s->n)).Str(kNames[i]).Real(s->Rmse(i))
+          .Real(mean).Real(s->MeanSigma(i)).End();
+    }
+  }
+  md << "\n| estimate | mean NEES (x, y, psi; 3 dof) | 95% band | mean NEES (6 dof) | 95% band |\n"
+        "|---|---|---|---|---|\n";
+  for (const Stats* s : all) {
+    if (s->n == 0) continue;
+    const auto b3 = NeesBand(3, s->n);
+    const auto b6 = NeesBand(6, s->n);
+    const double m3 = s->nees3 / s->n;
+    const double m6 = s->nees6 / s->n;
+    md << "| " << s->name << " | " << Num(m3) << (m3 >= b3.first && m3 <= b3.second ? " (in)" : " (OUT)")
+       << " | [" << Num(b3.first) << ", " << Num(b3.second) << "] | " << Num(m6)
+       << (m6 >= b6.first && m6 <= b6.second ? " (in)" : " (OUT)") << " | [" << Num(b6.first)
+       << ", " << Num(b6.second) << "] |\n";
+  }
+  md << "\n";
+}
+
+void PlotErrors(const Stats& a, const Stats* b, const std::string& title, const std::string& path) {
+  civnav::plot::Figure fig;
+  fig.title = title;
+  fig.columns = 2;
+  for (int i : {0, 1, 5, 3, 4, 2}) {
+    civnav::plot::Axes ax;
+    ax.xlabel = "time (s)";
+    ax.ylabel = std::string(kNames[i]) + " error (" + kUnits[i] + ")";
+    for (const Stats* s : {&a, b}) {
+      if (s == nullptr || s->n == 0) continue;
+      civnav::plot::Series ser;
+      ser.label = s->name + " (band: +-2 sigma)";
+      ser.x = s->t_s;
+      ser.style = s == &a ? civnav::plot::Style::kPoints : civnav::plot::Style::kLine;
+      for (size_t k = 0; k < s->n; ++k) {
+        ser.y.push_back(s->err[k][i]);
+        ser.band_lo.push_back(-2 * s->sigma[k][i]);
+        ser.band_hi.push_back(2 * s->sigma[k][i]);
+      }
+      ax.series.push_back(std::move(ser));
+    }
+    fig.panels.push_back(std::move(ax));
+  }
+  civnav::plot::SavePng(fig, path);
+}
+
+int Run(const std::string& truth_path, const std::string& run_path, const std::string& out) {
+  Logs logs;
+  uint64_t bad = 0;
+  Read(truth_path, true, &logs, &bad);
+  Read(run_path, false, &logs, &bad);
+  if (logs.truth.empty()) throw std::runtime_error("no GT_DISPLACEMENT messages in " + truth_path);
+  fs::create_directories(out);
+  const int64_t t0 = logs.truth.begin()->first.second;
+  int modules = 0;
+  for (const auto& [k, v] : logs.truth) modules = std::max(modules, k.first + 1);
+
+  civnav::CsvWriter errors((fs::path(out) / "errors.csv").string(),
+                           {"utime", "module", "estimate", "ex_m", "ey_m", "ez_m", "etheta_rad",
+                            "ephi_rad", "epsi_rad", "status"});
+  Stats solve_all{"solve"}, ekf_all{"ekf"}, solve_m0{"solve"}, ekf_m0{"ekf"};
+  size_t unmatched = 0;
+  for (const auto* src : {&logs.solve, &logs.ekf}) {
+    const bool is_solve = src == &logs.solve;
+    for (const auto& [key, est] : *src) {
+      const auto it = logs.truth.find(key);
+      if (it == logs.truth.end()) { ++unmatched; continue; }
+      const Vector6 e = est.pose - it->second;
+      auto r = errors.Begin();
+      r.Int(key.second).Int(key.first).Str(is_solve ? "solve" : "ekf");
+      for (int i = 0; i < 6; ++i) r.Real(e[i]);
+      r.Int(est.status).End();
+      if (est.status > 1) continue;  // failed solves are listed, not scored
+      const double t = static_cast<double>(key.second - t0) * 1e-6;
+      (is_solve ? solve_all : ekf_all).Add(t, e, est.cov);
+      if (key.first == 0) (is_solve ? solve_m0 : ekf_m0).Add(t, e, est.cov);
+    }
+  }
+
+  // Chain: every station against the true chain.
+  int stations = 0;
+  for (const auto& [k, v] : logs.truth_chain) stations = std::max(stations, k.first + 1);
+  std::vector<Stats> per_station;
+  for (int s = 0; s < stations; ++s) per_station.push_back(Stats{"station " + std::to_string(s)});
+  for (const auto& [key, est] : logs.chain) {
+    const auto it = logs.truth_chain.find(key);
+    if (it == logs.truth_chain.end() || key.first == 0) continue;
+    Matrix6 c = est.cov;
+    per_station[key.first].Add(static_cast<double>(key.second - t0) * 1e-6, est.pose - it->second, c);
+  }
+
+  std::ofstream md((fs::path(out) / "report.md").string());
+  md << "# civnav-eval report\n\n"
+     << "- truth: `" << truth_path << "`\n- run: `" << run_path << "`\n"
+     << "- modules: " << modules << ", frames in the truth: " << logs.truth.size()
+     << ", estimates without truth: " << unmatched << ", undecodable or invalid messages: " << bad
+     << "\n\n## Per-frame solves and EKF tracks, all modules\n\n"
+     << "Errors are estimate - truth of A_T_B = T(x,y,z) Rx(theta) Ry(phi) Rz(psi). With parallel "
+        "beams z is held at its prior, so its error is the truth's offset from the nominal "
+        "distance.\n\n";
+  civnav::CsvWriter summary((fs::path(out) / "summary.csv").string(),
+                            {"estimate", "frames", "parameter", "rmse", "mean_error",
+                             "rms_reported_sigma"});
+  WriteStats({&solve_all, &ekf_all}, &summary, md);
+  PlotErrors(solve_m0, &ekf_m0, "module 0: estimate - truth", (fs::path(out) / "errors_module0.png").string());
+  md << "![module 0 errors](errors_module0.png)\n\n";
+
+  if (stations > 1) {
+    md << "## Chain: stations relative to station 0\n\n";
+    std::vector<const Stats*> ptrs;
+    for (int s = 1; s < stations; ++s) ptrs.push_back(&per_station[s]);
+    civnav::CsvWriter chain_csv((fs::path(out) / "chain_summary.csv").string(),
+                                {"estimate", "frames", "parameter", "rmse", "mean_error",
+                                 "rms_reported_sigma"});
+    WriteStats(ptrs, &chain_csv, md);
+    civnav::plot::Axes ax;
+    ax.title = "chain: RMSE and RMS reported sigma of y per station";
+    ax.xlabel = "station";
+    ax.ylabel = "y (m)";
+    civnav::plot::Series rm{"RMSE y"}, sg{"reported sigma y"};
+    for (int s = 1; s < stations; ++s) {
+      rm.x.push_back(s);
+      rm.y.push_back(per_station[s].Rmse(1));
+      sg.x.push_back(s);
+      sg.y.push_back(per_station[s].MeanSigma(1));
+    }
+    rm.style = civnav::plot::Style::kLinePoints;
+    sg.style = civnav::plot::Style::kLinePoints;
+    ax.series = {rm, sg};
+    civnav::plot::SavePng(ax, (fs::path(out) / "chain_sigma.png").string());
+    PlotErrors(per_station[stations - 1], nullptr,
+               "end station " + std::to_string(stations - 1) + ": chain estimate - truth",
+               (fs::path(out) / "chain_end_station.png").string());
+    md << "![chain sigma](chain_sigma.png)\n\n![end station](chain_end_station.png)\n";
+  }
+  std::cout << "civnav-eval: " << solve_all.n << " solves, " << ekf_all.n << " EKF states, "
+            << logs.chain.size() << " chain stations scored; report " << out << "/report.md\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string truth, run, results;
+  const std::string usage =
+      "Usage: civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR\n"
+      "Scores a recorded run against the simulator's ground truth (GT_* channels) and writes\n"
+      "report.md, errors.csv, summary.csv, chain_summary.csv and PNG plots into DIR.\n";
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") { std::cout << usage; return 0; }
+    if (a == "--version") { std::cout << "civnav-eval " << civnav::runtime::Version() << "\n"; return 0; }
+    std::string* dst = a == "--truth" ? &truth : a == "--run" ? &run : a == "--results" ? &results : nullptr;
+    if (dst == nullptr || i + 1 >= argc) {
+      std::cerr << "civnav-eval: bad option '" << a << "'\n" << usage;
+      return 2;
+    }
+    *dst = argv[++i];
+  }
+  if (truth.empty() || run.empty() || results.empty()) {
+    std::cerr << usage;
+    return 2;
+  }
+  try {
+    return Run(truth, run, results);
+  } catch (const std::exception& e) {
+    std::cerr << "civnav-eval: " << e.what() << "\n";
+    return 1;
+  }
+}

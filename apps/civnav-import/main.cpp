@@ -1,0 +1,207 @@
+// civnav-import: converts other tools' files into civnav messages (no config needed).
+//
+//   civnav-import spots FILE.csv --out URL|PATH [--channel NAME]
+//
+// `spots`: a CSV with the header utime,module,screen,laser,u_m,v_m (one spot per row; `screen` is
+// A or B, `laser` the index in config order of the emitting laser on the other station, u_m and
+// v_m the spot in the screen station's frame) becomes laser_spots_t messages on CIVNAV_SPOTS, one
+// per run of consecutive rows with the same utime and module. `--out` is an LCM URL
+// (`file://x.lcmlog?mode=w`, `udpm://...`) or a plain path, written as an LCM log whose event
+// timestamps are the messages' utimes. Every importer writes non-decreasing utime per channel and
+// strictly increasing utime per module: a source whose clock repeats or goes backwards is
+// restamped (to just after the previous message), and the count is reported.
+#include <lcm/lcm-cpp.hpp>
+
+#include <cerrno>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+
+#include "civnav/core/csv.h"
+#include "civnav/runtime/program.h"
+
+namespace {
+
+// Writes messages to an LCM URL or to a plain log file.
+class Output {
+ public:
+  explicit Output(const std::string& target) {
+    if (target.find("://") != std::string::npos) {
+      lcm_ = std::make_unique<lcm::LCM>(target);
+      if (!lcm_->good()) throw std::runtime_error("cannot open LCM URL '" + target + "'");
+    } else {
+      log_ = std::make_unique<lcm::LogFile>(target, "w");
+      if (!log_->good()) throw std::runtime_error("cannot write log file '" + target + "'");
+    }
+  }
+  template <class T>
+  void Write(const std::string& channel, const T& msg) {
+    if (lcm_) {
+      lcm_->publish(channel, &msg);
+      return;
+    }
+    buffer_.resize(static_cast<size_t>(msg.getEncodedSize()));
+    msg.encode(buffer_.data(), 0, static_cast<int>(buffer_.size()));
+    lcm::LogEvent ev{};
+    ev.timestamp = msg.utime;
+    ev.channel = channel;
+    ev.datalen = static_cast<int32_t>(buffer_.size());
+    ev.data = buffer_.data();
+    if (log_->writeEvent(&ev) != 0) throw std::runtime_error("log write failed");
+  }
+
+ private:
+  std::unique_ptr<lcm::LCM> lcm_;
+  std::unique_ptr<lcm::LogFile> log_;
+  std::vector<uint8_t> buffer_;
+};
+
+bool ParseInt(const std::string& s, long long* v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  *v = std::strtoll(s.c_str(), &end, 10);
+  return errno == 0 && end == s.c_str() + s.size();
+}
+
+bool ParseReal(const std::string& s, double* v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  *v = std::strtod(s.c_str(), &end);
+  return errno == 0 && end == s.c_str() + s.size() && std::isfinite(*v);
+}
+
+int ImportSpots(const std::string& path, const std::string& out_target, const std::string& channel) {
+  civnav::CsvReader csv(path);
+  const char* const names[6] = {"utime", "module", "screen", "laser", "u_m", "v_m"};
+  int col[6];
+  for (int i = 0; i < 6; ++i) {
+    col[i] = csv.Column(names[i]);
+    if (col[i] < 0) {
+      std::cerr << "civnav-import: " << path << ": header lacks column '" << names[i]
+                << "' (expected utime,module,screen,laser,u_m,v_m)\n";
+      return 2;
+    }
+  }
+  Output out(out_target);
+  uint64_t rows = 0, skipped = 0, messages = 0, restamped = 0;
+  std::optional<civnav::laser_spots_t> msg;
+  int64_t source_utime = 0;
+  int64_t last_channel_utime = std::numeric_limits<int64_t>::min();
+  std::map<int, int64_t> last_module_utime;
+
+  auto flush = [&]() {
+    if (!msg) return;
+    int64_t utime = msg->utime;
+    const auto it = last_module_utime.find(msg->module);
+    int64_t min_utime = last_channel_utime;
+    if (it != last_module_utime.end()) min_utime = std::max(min_utime, it->second + 1);
+    if (utime < min_utime) {
+      utime = min_utime;
+      ++restamped;
+    }
+    msg->utime = utime;
+    msg->n_spots = static_cast<int16_t>(msg->spots.size());
+    msg->n_distances = 0;
+    out.Write(channel, *msg);
+    ++messages;
+    last_channel_utime = utime;
+    last_module_utime[msg->module] = utime;
+    msg.reset();
+  };
+
+  std::vector<std::string> f;
+  while (csv.Next(&f)) {
+    ++rows;
+    auto reject = [&](const std::string& why) {
+      std::cerr << "civnav-import: " << path << ":" << csv.line() << ": " << why << "\n";
+      ++skipped;
+    };
+    if (f.size() != csv.header().size()) {
+      reject("expected " + std::to_string(csv.header().size()) + " fields, got " +
+             std::to_string(f.size()));
+      continue;
+    }
+    long long utime = 0, module = 0, laser = 0;
+    double u = 0, v = 0;
+    const std::string& screen = f[col[2]];
+    if (!ParseInt(f[col[0]], &utime) || utime < 0) { reject("utime '" + f[col[0]] + "' is not a non-negative integer"); continue; }
+    if (!ParseInt(f[col[1]], &module) || module < 0 || module > 1000000) { reject("module '" + f[col[1]] + "' is not a module index"); continue; }
+    if (screen != "A" && screen != "B") { reject("screen '" + screen + "' is neither A nor B"); continue; }
+    if (!ParseInt(f[col[3]], &laser) || laser < 0 || laser > 32767) { reject("laser '" + f[col[3]] + "' is not a laser index"); continue; }
+    if (!ParseReal(f[col[4]], &u)) { reject("u_m '" + f[col[4]] + "' is not a finite number"); continue; }
+    if (!ParseReal(f[col[5]], &v)) { reject("v_m '" + f[col[5]] + "' is not a finite number"); continue; }
+    if (msg && (source_utime != utime || msg->module != module)) flush();
+    if (!msg) {
+      msg.emplace();
+      msg->utime = utime;
+      msg->source = "civnav-import:" + path;
+      msg->module = static_cast<int32_t>(module);
+      source_utime = utime;
+    }
+    civnav::laser_spot_t s{};
+    s.screen = screen == "A" ? civnav::laser_spot_t::SCREEN_A : civnav::laser_spot_t::SCREEN_B;
+    s.laser = static_cast<int16_t>(laser);
+    s.u_m = u;
+    s.v_m = v;
+    s.sigma_m = 0;  // the estimator's configured default
+    msg->spots.push_back(s);
+  }
+  flush();
+  std::cout << "civnav-import spots: rows " << rows << ", messages " << messages << ", skipped "
+            << skipped << ", restamped " << restamped << " -> " << out_target << " (" << channel
+            << ")\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string usage =
+      "Usage: civnav-import spots FILE.csv --out URL|PATH [--channel NAME]\n"
+      "  spots   CSV with header utime,module,screen,laser,u_m,v_m -> laser_spots_t\n"
+      "          (default channel CIVNAV_SPOTS)\n"
+      "  --out   an LCM URL (file://x.lcmlog?mode=w, udpm://...) or a plain path (an LCM log)\n";
+  if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+    std::cout << usage;
+    return 0;
+  }
+  if (argc >= 2 && std::string(argv[1]) == "--version") {
+    std::cout << "civnav-import " << civnav::runtime::Version() << "\n";
+    return 0;
+  }
+  if (argc < 3) {
+    std::cerr << usage;
+    return 2;
+  }
+  const std::string format = argv[1];
+  const std::string file = argv[2];
+  std::string out, channel = "CIVNAV_SPOTS";
+  for (int i = 3; i < argc; ++i) {
+    const std::string a = argv[i];
+    if ((a == "--out" || a == "--channel") && i + 1 < argc) {
+      (a == "--out" ? out : channel) = argv[++i];
+    } else {
+      std::cerr << "civnav-import: bad option '" << a << "'\n" << usage;
+      return 2;
+    }
+  }
+  if (format != "spots") {
+    std::cerr << "civnav-import: unknown format '" << format << "' (known: spots)\n";
+    return 2;
+  }
+  if (out.empty()) {
+    std::cerr << "civnav-import: --out is required\n" << usage;
+    return 2;
+  }
+  try {
+    return ImportSpots(file, out, channel);
+  } catch (const std::exception& e) {
+    std::cerr << "civnav-import: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,127 @@
+// civnav-sim: a scenario INI -> an LCM log (or live LCM) of simulated sensor messages, with the
+// ground truth on GT_* channels. This stream: dual laser-vision modules (laser_spots_t on
+// CIVNAV_SPOTS, true poses as displacement_t on GT_DISPLACEMENT, the true chain on GT_CHAIN).
+#include <filesystem>
+
+#include "civnav/convert/displacement.h"
+#include "civnav/displacement/config_io.h"
+#include "civnav/runtime/program.h"
+#include "civnav/sim/displacement_sim.h"
+
+namespace {
+
+using civnav::Config;
+using civnav::displacement::Vector6;
+
+Vector6 Vec6(const Config& c, const std::string& section, const std::string& key,
+             const std::vector<double>& fallback) {
+  const auto v = c.GetDoublesOr(section, key, fallback, 6);
+  Vector6 p;
+  for (int i = 0; i < 6; ++i) p[i] = v[i];
+  return p;
+}
+
+class SimNode : public civnav::runtime::Node {
+ public:
+  explicit SimNode(const Config& c) {
+    namespace fs = std::filesystem;
+    std::string est = c.GetString("scenario", "estimator_config");
+    if (fs::path(est).is_relative()) est = (fs::path(c.name()).parent_path() / est).string();
+    const Config estimator = Config::FromFile(est);
+    settings_ = civnav::displacement::LoadEstimatorSettings(estimator);
+
+    civnav::sim::DisplacementScenario& s = scenario_;
+    s.modules = settings_.modules;
+    s.duration_s = c.GetDouble("scenario", "duration_s", civnav::Bounds::Positive());
+    s.rate_hz = c.GetDouble("scenario", "rate_hz", civnav::Bounds::Open(0, 1e6));
+    s.start_utime = c.GetIntOr("scenario", "start_utime", s.start_utime, 0);
+    s.seed = static_cast<uint32_t>(c.GetIntOr("scenario", "seed", 1, 0, 0xffffffff));
+    s.noise = c.GetChoiceOr("scenario", "noise", "uniform", {"uniform", "gaussian"}) == "uniform"
+                  ? civnav::sim::DisplacementScenario::Noise::kUniform
+                  : civnav::sim::DisplacementScenario::Noise::kGaussian;
+    s.noise_m = c.GetDoubleOr("scenario", "noise_m", 0.001, civnav::Bounds::NonNegative());
+    s.range_noise_m =
+        c.GetDoubleOr("scenario", "range_noise_m", 0.001, civnav::Bounds::NonNegative());
+    s.drop_probability =
+        c.GetDoubleOr("scenario", "drop_probability", 0, civnav::Bounds{0, 1, false, true});
+    split_ = c.GetBoolOr("scenario", "split_screens", false);
+    split_offset_us_ = static_cast<int64_t>(
+        1e6 * c.GetDoubleOr("scenario", "split_offset_s", 0.005, civnav::Bounds::NonNegative()));
+
+    civnav::sim::ModuleMotion motion;
+    motion.base = Vec6(c, "motion", "base", {0, 0, settings_.geometry.nominal_distance_m, 0, 0, 0});
+    motion.amplitude = Vec6(c, "motion", "amplitude", {0, 0, 0, 0, 0, 0});
+    motion.omega_rad_s = Vec6(c, "motion", "omega_rad_s", {0, 0, 0, 0, 0, 0});
+    const double phase_step = c.GetDoubleOr("motion", "phase_step_rad", 0.0);
+    for (int k = 0; k < s.modules; ++k) {
+      civnav::sim::ModuleMotion mk = motion;
+      mk.phase_rad = Vector6::Constant(phase_step * k);
+      s.motion.push_back(mk);
+    }
+    std::string error;
+    if (!s.IsValid(&error)) c.Fail("scenario", "", error);
+  }
+
+  void Start(civnav::runtime::Context& ctx) override {
+    namespace cv = civnav::convert;
+    const auto frames = civnav::sim::SimulateDisplacement(settings_.geometry, scenario_);
+    const civnav::displacement::Matrix6 zero = civnav::displacement::Matrix6::Zero();
+    std::vector<Vector6> truth(static_cast<size_t>(scenario_.modules));
+    std::vector<civnav::displacement::Matrix6> zeros(truth.size(), zero);
+    size_t i = 0;
+    while (i < frames.size()) {
+      const int64_t utime = frames[i].utime;
+      const size_t begin = i;
+      for (; i < frames.size() && frames[i].utime == utime; ++i) {
+        const auto& f = frames[i];
+        truth[f.module] = f.truth;
+        ctx.Publish(ctx.Channel("truth"),
+                    cv::ToDisplacementMessage(f.utime, "truth", f.module, f.truth, zero));
+        if (split_) {
+          ctx.Publish(ctx.Channel("spots"), cv::ToSpotsMessage(f.utime, "sim_screen_a", f.module,
+                                                               f.observation, cv::Screens::kOnlyA));
+        } else {
+          ctx.Publish(ctx.Channel("spots"), cv::ToSpotsMessage(f.utime, "sim", f.module,
+                                                               f.observation, cv::Screens::kBoth));
+        }
+      }
+      if (split_) {  // screen B's camera reports a little later, from another host
+        for (size_t j = begin; j < i; ++j) {
+          const auto& f = frames[j];
+          ctx.Publish(ctx.Channel("spots"),
+                      cv::ToSpotsMessage(f.utime + split_offset_us_, "sim_screen_b", f.module,
+                                         f.observation, cv::Screens::kOnlyB));
+        }
+      }
+      ctx.Publish(ctx.Channel("truth_chain"),
+                  cv::ToChainMessage(utime, "truth",
+                                     civnav::displacement::ComposeChain(truth, zeros,
+                                                                        settings_.mounts)));
+    }
+  }
+
+ private:
+  civnav::displacement::EstimatorSettings settings_;
+  civnav::sim::DisplacementScenario scenario_;
+  bool split_ = false;
+  int64_t split_offset_us_ = 5000;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const civnav::runtime::ProgramSpec spec{
+      "civnav-sim",
+      "Simulates sensors with ground truth from a scenario INI and publishes the messages (e.g.\n"
+      "into a log with --out 'file://sim.lcmlog?mode=w'). Dual laser-vision modules: the geometry\n"
+      "comes from the estimator config named by [scenario] estimator_config; the true motion of\n"
+      "every module is base + amplitude * sin(omega t + k * phase_step) ([motion]).",
+      {{"spots", "CIVNAV_SPOTS", "out: laser_spots_t"},
+       {"truth", "GT_DISPLACEMENT", "out: displacement_t, true module poses"},
+       {"truth_chain", "GT_CHAIN", "out: chain_t, true station poses"}},
+      false};
+  return civnav::runtime::Main(argc, argv, spec,
+                               [](const Config& c, const civnav::runtime::Options&) {
+                                 return std::make_unique<SimNode>(c);
+                               });
+}

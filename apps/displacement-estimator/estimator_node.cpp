@@ -1,0 +1,281 @@
+#include "estimator_node.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "civnav/convert/displacement.h"
+#include "civnav/core/log.h"
+#include "civnav/core/time.h"
+#include "civnav/plot/plot.h"
+
+namespace civnav::apps {
+namespace {
+
+using displacement::Matrix6;
+using displacement::Vector6;
+
+const char* const kPoseNames[6] = {"x_m", "y_m", "z_m", "theta_rad", "phi_rad", "psi_rad"};
+
+std::vector<std::string> PoseHeader() {
+  std::vector<std::string> h = {"utime", "module"};
+  for (const char* n : kPoseNames) h.emplace_back(n);
+  h.emplace_back("iterations");
+  h.emplace_back("status");
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) h.push_back("c" + std::to_string(i) + std::to_string(j));
+  return h;
+}
+
+void PoseRow(CsvWriter* w, int64_t utime, int module, const Vector6& p, int iterations,
+             const std::string& status, const Matrix6& c) {
+  auto r = w->Begin();
+  r.Int(utime).Int(module);
+  for (int i = 0; i < 6; ++i) r.Real(p[i]);
+  r.Int(iterations).Str(status);
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) r.Real(c(i, j));
+  r.End();
+}
+
+bool Usable(displacement::SolveStatus s) {
+  return s == displacement::SolveStatus::kConverged ||
+         s == displacement::SolveStatus::kRankDeficient;
+}
+
+}  // namespace
+
+EstimatorNode::EstimatorNode(displacement::EstimatorSettings settings,
+                             const runtime::Options& options)
+    : s_(std::move(settings)),
+      options_(options),
+      solver_(s_.geometry, s_.solver),
+      assembler_(s_.modules, !s_.geometry.lasers_b.empty(), !s_.geometry.lasers_a.empty(),
+                 static_cast<int64_t>(std::llround(s_.pairing_window_s * 1e6))),
+      modules_(static_cast<size_t>(s_.modules)),
+      epoch_(static_cast<size_t>(s_.modules)),
+      solve_plot_(static_cast<size_t>(s_.modules)),
+      track_plot_(static_cast<size_t>(s_.modules)) {
+  for (auto& m : modules_) {
+    m.start = s_.start;
+    if (s_.ekf_enabled) m.ekf = std::make_unique<displacement::DisplacementEkf>(s_.geometry, s_.ekf);
+  }
+  station_plot_.values.resize(3);
+  for (auto& p : solve_plot_) p.values.resize(3);
+  for (auto& p : track_plot_) p.values.resize(3);
+  if (!options_.results_dir.empty()) {
+    namespace fs = std::filesystem;
+    fs::create_directories(options_.results_dir);
+    const fs::path dir(options_.results_dir);
+    poses_csv_ = std::make_unique<CsvWriter>((dir / "poses.csv").string(), PoseHeader());
+    if (s_.ekf_enabled)
+      tracks_csv_ = std::make_unique<CsvWriter>((dir / "tracks.csv").string(), PoseHeader());
+    std::vector<std::string> chain_header = {"utime", "station"};
+    for (const char* n : kPoseNames) chain_header.emplace_back(n);
+    for (const char* n : kPoseNames) chain_header.push_back(std::string("s") + n);
+    chain_csv_ = std::make_unique<CsvWriter>((dir / "chain.csv").string(), chain_header);
+    displacement_csv_ = std::make_unique<CsvWriter>(
+        (dir / "displacement.csv").string(),
+        std::vector<std::string>{"utc", "utime", "station", "dx_mm", "dy_mm", "dz_mm",
+                                 "dtheta_mrad", "dphi_mrad", "dpsi_mrad", "sx_mm", "sy_mm",
+                                 "sz_mm", "stheta_mrad", "sphi_mrad", "spsi_mrad"});
+  }
+}
+
+void EstimatorNode::Start(runtime::Context& ctx) {
+  ctx.Subscribe<laser_spots_t>(ctx.Channel("spots"),
+                               [this, &ctx](const laser_spots_t& m) { OnSpots(ctx, m); });
+}
+
+void EstimatorNode::OnSpots(runtime::Context& ctx, const laser_spots_t& msg) {
+  if (msg.module >= s_.modules) {
+    ctx.Reject("value", "spots for module " + std::to_string(msg.module) + ", but [geometry] modules = " +
+                            std::to_string(s_.modules));
+    return;
+  }
+  displacement::Observation part;
+  std::string error;
+  if (!convert::ToObservation(msg, s_.geometry, s_.solver.default_sigma_m, &part, &error)) {
+    ctx.Reject("value", "module " + std::to_string(msg.module) + ": " + error);
+    return;
+  }
+  ready_.clear();
+  assembler_.Add(msg.module, msg.utime, part, &ready_);
+  for (const auto& f : ready_) Process(ctx, f);
+}
+
+void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& frame) {
+  ModuleState& m = modules_[frame.module];
+  if (first_utime_ < 0) first_utime_ = frame.utime;
+  const double t_s = static_cast<double>(frame.utime - first_utime_) * 1e-6;
+
+  Vector6 estimate;
+  const displacement::SolveSummary sum = solver_.Solve(frame.observation, m.start, &estimate);
+  for (int idx : sum.rejected_spot_indices) {
+    const auto& spot = frame.observation.spots[idx];
+    ctx.Reject("gated_spot", "module " + std::to_string(frame.module) + " utime " +
+                                 std::to_string(frame.utime) + ": spot of laser " +
+                                 std::to_string(spot.laser) + " on screen " +
+                                 (spot.screen == displacement::Screen::kA ? "A" : "B") +
+                                 " failed the chi-square gate");
+  }
+  const bool usable = Usable(sum.status);
+  // A failed solve keeps its start as the estimate (never NaN); the next frame restarts there.
+  m.start = usable ? estimate : s_.start;
+  ctx.Publish(ctx.Channel("displacement"),
+              convert::ToDisplacementMessage(frame.utime, "solve", frame.module, estimate, sum));
+  if (poses_csv_)
+    PoseRow(poses_csv_.get(), frame.utime, frame.module, estimate, sum.iterations,
+            displacement::ToString(sum.status), sum.covariance);
+  if (usable) {
+    auto& sp = solve_plot_[frame.module];
+    sp.t_s.push_back(t_s);
+    sp.values[0].push_back(estimate[displacement::kX]);
+    sp.values[1].push_back(estimate[displacement::kY]);
+    sp.values[2].push_back(estimate[displacement::kPsi]);
+    AddToEpoch(ctx, frame.utime, frame.module, estimate, sum.covariance);
+  } else {
+    LogDebug("module " + std::to_string(frame.module) + ": " + sum.BriefReport());
+  }
+
+  if (m.ekf) {
+    if (!m.ekf->initialized()) {
+      if (sum.status == displacement::SolveStatus::kConverged)
+        m.ekf->Initialize(estimate, sum.covariance, frame.utime);
+    } else {
+      const auto u = m.ekf->Update(frame.observation, frame.utime);
+      if (u.spots_rejected > 0)
+        ctx.Reject("gated_spot", "module " + std::to_string(frame.module) + " utime " +
+                                     std::to_string(frame.utime) + ": EKF gated " +
+                                     std::to_string(u.spots_rejected) + " spots");
+    }
+    if (m.ekf->initialized()) {
+      ctx.Publish(ctx.Channel("track"),
+                  convert::ToDisplacementMessage(frame.utime, "ekf", frame.module, m.ekf->state(),
+                                                 m.ekf->covariance()));
+      if (tracks_csv_)
+        PoseRow(tracks_csv_.get(), frame.utime, frame.module, m.ekf->state(), 1, "tracking",
+                m.ekf->covariance());
+      auto& tp = track_plot_[frame.module];
+      tp.t_s.push_back(t_s);
+      tp.values[0].push_back(m.ekf->state()[displacement::kX]);
+      tp.values[1].push_back(m.ekf->state()[displacement::kY]);
+      tp.values[2].push_back(m.ekf->state()[displacement::kPsi]);
+    }
+  }
+}
+
+void EstimatorNode::AddToEpoch(runtime::Context& ctx, int64_t utime, int module,
+                               const Vector6& pose, const Matrix6& cov) {
+  const auto window = static_cast<int64_t>(std::llround(s_.pairing_window_s * 1e6));
+  if (epoch_utime_ && (utime > *epoch_utime_ + window || epoch_[module].present)) {
+    // A new epoch began before the last one had every module: that one cannot be chained.
+    LogDebug("chain: epoch " + std::to_string(*epoch_utime_) + " incomplete, skipped");
+    for (auto& e : epoch_) e.present = false;
+    epoch_utime_.reset();
+  }
+  if (!epoch_utime_) epoch_utime_ = utime;
+  epoch_[module] = {true, pose, cov};
+  for (const auto& e : epoch_)
+    if (!e.present) return;
+  CloseEpoch(ctx);
+}
+
+void EstimatorNode::CloseEpoch(runtime::Context& ctx) {
+  std::vector<Vector6> poses;
+  std::vector<Matrix6> covs;
+  for (const auto& e : epoch_) {
+    poses.push_back(e.pose);
+    covs.push_back(e.covariance);
+  }
+  const int64_t utime = *epoch_utime_;
+  const auto stations = displacement::ComposeChain(poses, covs, s_.mounts);
+  for (auto& e : epoch_) e.present = false;
+  epoch_utime_.reset();
+
+  ctx.Publish(ctx.Channel("chain"), convert::ToChainMessage(utime, "solve", stations));
+  if (!reference_ && utime >= s_.reference_utime) reference_ = stations;
+  for (size_t k = 0; k < stations.size(); ++k) {
+    const auto& st = stations[k];
+    if (chain_csv_) {
+      auto r = chain_csv_->Begin();
+      r.Int(utime).Int(static_cast<int64_t>(k));
+      for (int i = 0; i < 6; ++i) r.Real(st.pose[i]);
+      for (int i = 0; i < 6; ++i) r.Real(std::sqrt(std::max(0.0, st.covariance(i, i))));
+      r.End();
+    }
+    if (!reference_) continue;
+    // Displacement from the reference epoch, in station 0's frame: translation difference, and
+    // the rotation ref_R^T R in the paper's angles. Reference and present are independent epochs.
+    const auto& ref = (*reference_)[k];
+    const Eigen::Isometry3d T_ref = displacement::toTransform(ref.pose);
+    const Eigen::Isometry3d T_now = displacement::toTransform(st.pose);
+    Eigen::Isometry3d rot = Eigen::Isometry3d::Identity();
+    rot.linear() = T_ref.linear().transpose() * T_now.linear();
+    const Vector6 drot = displacement::fromTransform(rot);
+    const Eigen::Vector3d dt = T_now.translation() - T_ref.translation();
+    const Matrix6 var = st.covariance + ref.covariance;
+    if (displacement_csv_) {
+      auto r = displacement_csv_->Begin();
+      r.Str(UtimeToIso8601(utime)).Int(utime).Int(static_cast<int64_t>(k));
+      for (int i = 0; i < 3; ++i) r.Real(dt[i] * 1e3);
+      for (int i = 3; i < 6; ++i) r.Real(drot[i] * 1e3);
+      for (int i = 0; i < 6; ++i) r.Real(std::sqrt(std::max(0.0, var(i, i))) * 1e3);
+      r.End();
+    }
+    if (k + 1 == stations.size()) {
+      station_plot_.t_s.push_back(static_cast<double>(utime - first_utime_) * 1e-6);
+      for (int i = 0; i < 3; ++i) station_plot_.values[i].push_back(dt[i] * 1e3);
+    }
+  }
+}
+
+void EstimatorNode::Finish(runtime::Context& ctx) {
+  ready_.clear();
+  assembler_.Flush(&ready_);
+  for (const auto& f : ready_) Process(ctx, f);
+  if (poses_csv_) poses_csv_->Flush();
+  if (tracks_csv_) tracks_csv_->Flush();
+  if (chain_csv_) chain_csv_->Flush();
+  if (displacement_csv_) displacement_csv_->Flush();
+  if (!options_.results_dir.empty()) WritePlots();
+}
+
+void EstimatorNode::WritePlots() const {
+  namespace fs = std::filesystem;
+  const fs::path dir(options_.results_dir);
+  const char* labels[3] = {"x (m)", "y (m)", "psi (rad)"};
+  const int shown = std::min(s_.modules, 3);
+  for (int m = 0; m < shown; ++m) {
+    plot::Figure fig;
+    fig.title = "module " + std::to_string(m) + ": per-frame solve and EKF";
+    for (int q = 0; q < 3; ++q) {
+      plot::Axes ax;
+      ax.xlabel = "time (s)";
+      ax.ylabel = labels[q];
+      ax.series.push_back({"solve", solve_plot_[m].t_s, solve_plot_[m].values[q],
+                           plot::Style::kPoints});
+      if (!track_plot_[m].t_s.empty())
+        ax.series.push_back({"EKF", track_plot_[m].t_s, track_plot_[m].values[q],
+                             plot::Style::kLine});
+      fig.panels.push_back(std::move(ax));
+    }
+    plot::SavePng(fig, (dir / ("module" + std::to_string(m) + ".png")).string());
+  }
+  if (!station_plot_.t_s.empty()) {
+    plot::Figure fig;
+    fig.title = "station " + std::to_string(s_.modules) +
+                ": displacement from the reference epoch (station 0 frame)";
+    const char* names[3] = {"dx (mm)", "dy (mm)", "dz (mm)"};
+    for (int q = 0; q < 3; ++q) {
+      plot::Axes ax;
+      ax.xlabel = "time (s)";
+      ax.ylabel = names[q];
+      ax.series.push_back({"estimate", station_plot_.t_s, station_plot_.values[q],
+                           plot::Style::kLine});
+      fig.panels.push_back(std::move(ax));
+    }
+    plot::SavePng(fig, (dir / "displacement_last_station.png").string());
+  }
+}
+
+}  // namespace civnav::apps

@@ -1,0 +1,63 @@
+// displacement-estimator's node: laser_spots_t in; per-frame solves, EKF tracks and the chain out.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "civnav/core/csv.h"
+#include "civnav/displacement/config_io.h"
+#include "civnav/displacement/frame_assembler.h"
+#include "civnav/runtime/program.h"
+
+namespace civnav::apps {
+
+class EstimatorNode : public runtime::Node {
+ public:
+  EstimatorNode(displacement::EstimatorSettings settings, const runtime::Options& options);
+  void Start(runtime::Context& ctx) override;
+  void Finish(runtime::Context& ctx) override;
+
+ private:
+  struct ModuleState {
+    displacement::Vector6 start;
+    std::unique_ptr<displacement::DisplacementEkf> ekf;
+  };
+  struct EpochEntry {
+    bool present = false;
+    displacement::Vector6 pose;
+    displacement::Matrix6 covariance;
+  };
+  struct PlotSeries {
+    std::vector<double> t_s;
+    std::vector<std::vector<double>> values;  // one vector per plotted quantity
+  };
+
+  void OnSpots(runtime::Context& ctx, const laser_spots_t& msg);
+  void Process(runtime::Context& ctx, const displacement::Frame& frame);
+  void AddToEpoch(runtime::Context& ctx, int64_t utime, int module,
+                  const displacement::Vector6& pose, const displacement::Matrix6& cov);
+  void CloseEpoch(runtime::Context& ctx);
+  void WritePlots() const;
+
+  displacement::EstimatorSettings s_;
+  runtime::Options options_;
+  displacement::Solver solver_;
+  displacement::FrameAssembler assembler_;
+  std::vector<ModuleState> modules_;
+  std::vector<displacement::Frame> ready_;
+
+  // The chain is composed per epoch: one solve of every module within the pairing window.
+  std::optional<int64_t> epoch_utime_;
+  std::vector<EpochEntry> epoch_;
+  std::optional<std::vector<displacement::StationPose>> reference_;
+
+  std::unique_ptr<CsvWriter> poses_csv_, tracks_csv_, chain_csv_, displacement_csv_;
+  int64_t first_utime_ = -1;
+  std::vector<PlotSeries> solve_plot_, track_plot_;  // per module: x, y, psi
+  PlotSeries station_plot_;                           // last station: dx dy dz (mm)
+};
+
+}  // namespace civnav::apps

@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+find_package(Ceres QUIET)
+foreach(d displacement)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
+    add_subdirectory(${d})
+  endif()
+endforeach()

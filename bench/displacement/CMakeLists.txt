@@ -1,0 +1,6 @@
+add_executable(civnav_solver_bench solver_bench.cpp)
+target_link_libraries(civnav_solver_bench PRIVATE civnav::displacement benchmark::benchmark)
+if(Ceres_FOUND)
+  target_link_libraries(civnav_solver_bench PRIVATE Ceres::ceres)
+  target_compile_definitions(civnav_solver_bench PRIVATE CIVNAV_HAVE_CERES=1)
+endif()

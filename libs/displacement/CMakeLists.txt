@@ -1,0 +1,7 @@
+civnav_add_library(displacement
+  SOURCES
+    src/kinematics.cpp
+    src/solver.cpp
+    src/ekf.cpp
+    src/chain.cpp
+  PUBLIC_DEPS Eigen3::Eigen)

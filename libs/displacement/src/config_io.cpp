@@ -1,0 +1,121 @@
+#include "civnav/displacement/config_io.h"
+
+#include <cmath>
+#include <string>
+
+namespace civnav::displacement {
+namespace {
+
+Eigen::Vector3d Vec3(const Config& c, const std::string& section, const std::string& key) {
+  const auto v = c.GetDoubles(section, key, 3);
+  return {v[0], v[1], v[2]};
+}
+
+Eigen::Vector3d Direction(const Config& c, const std::string& section) {
+  const Eigen::Vector3d d = Vec3(c, section, "direction");
+  if (d.norm() < 1e-9) c.Fail(section, "direction", "is the zero vector");
+  return d.normalized();
+}
+
+Vector6 Vec6(const std::vector<double>& v) {
+  Vector6 p;
+  for (int i = 0; i < 6; ++i) p[i] = v[i];
+  return p;
+}
+
+std::vector<Laser> LoadLasers(const Config& c, const std::string& prefix) {
+  std::vector<Laser> lasers;
+  for (int i = 0;; ++i) {
+    const std::string section = prefix + std::to_string(i);
+    if (!c.HasSection(section)) break;
+    if (i >= kMaxLasersPerStation)
+      c.Fail(section, "", "more than " + std::to_string(kMaxLasersPerStation) + " lasers per station");
+    Laser l;
+    l.origin_m = Vec3(c, section, "origin_m");
+    l.direction = Direction(c, section);
+    lasers.push_back(l);
+  }
+  return lasers;
+}
+
+}  // namespace
+
+ModuleGeometry LoadModuleGeometry(const Config& c) {
+  ModuleGeometry g;
+  g.nominal_distance_m = c.GetDouble("geometry", "nominal_distance_m", Bounds::Positive());
+  g.lasers_a = LoadLasers(c, "laser_a");
+  g.lasers_b = LoadLasers(c, "laser_b");
+  if (g.lasers_a.empty() && g.lasers_b.empty())
+    c.Fail("laser_a0", "", "no lasers: define [laser_a0] and/or [laser_b0]");
+  // A's beams must travel towards +z_A (to screen B), B's towards -z_B (to screen A).
+  for (size_t i = 0; i < g.lasers_a.size(); ++i) {
+    if (g.lasers_a[i].direction.z() <= 1e-6)
+      c.Fail("laser_a" + std::to_string(i), "direction",
+             "must point towards screen B (positive z component)");
+  }
+  for (size_t i = 0; i < g.lasers_b.size(); ++i) {
+    if (g.lasers_b[i].direction.z() >= -1e-6)
+      c.Fail("laser_b" + std::to_string(i), "direction",
+             "must point towards screen A (negative z component)");
+  }
+  if (c.HasSection("distance_meter") && c.GetBoolOr("distance_meter", "enabled", true)) {
+    DistanceMeter m;
+    m.origin_m = Vec3(c, "distance_meter", "origin_m");
+    m.direction = Direction(c, "distance_meter");
+    if (m.direction.z() <= 1e-6)
+      c.Fail("distance_meter", "direction", "must point towards screen B (positive z component)");
+    g.distance_meter = m;
+  }
+  std::string error;
+  if (!g.IsValid(&error)) c.Fail("geometry", "", error);
+  return g;
+}
+
+EstimatorSettings LoadEstimatorSettings(const Config& c) {
+  EstimatorSettings s;
+  s.modules = static_cast<int>(c.GetInt("geometry", "modules", 1, 10000));
+  s.geometry = LoadModuleGeometry(c);
+  const double spot_sigma = c.GetDouble("geometry", "spot_sigma_m", Bounds::Positive());
+
+  SolverOptions& o = s.solver;
+  const std::string method =
+      c.GetChoiceOr("solver", "method", "gauss-newton", {"gauss-newton", "levenberg-marquardt"});
+  o.method = method == "gauss-newton" ? SolverOptions::Method::kGaussNewton
+                                      : SolverOptions::Method::kLevenbergMarquardt;
+  o.max_iterations = static_cast<int>(c.GetIntOr("solver", "max_iterations", 20, 1, 10000));
+  o.step_tolerance = c.GetDoubleOr("solver", "step_tolerance", 1e-12, Bounds::Positive());
+  o.rcond = c.GetDoubleOr("solver", "rcond", 1e-9, Bounds::Open(0, 1));
+  o.z_prior_sigma_m = c.GetDoubleOr("solver", "z_prior_sigma_m", 0.05, Bounds::NonNegative());
+  o.gate_chi2 = c.GetDoubleOr("solver", "gate_chi2", 13.8155, Bounds::NonNegative());
+  o.default_sigma_m = spot_sigma;
+  if (o.z_prior_sigma_m == 0 && !s.geometry.distance_meter)
+    c.Fail("solver", "z_prior_sigma_m",
+           "0 disables the z prior, which needs a [distance_meter]: z is unobservable otherwise");
+  std::string error;
+  if (!o.IsValid(&error)) c.Fail("solver", "", error);
+  s.start = Vec6(c.GetDoublesOr("solver", "start",
+                                {0, 0, s.geometry.nominal_distance_m, 0, 0, 0}, 6));
+
+  s.pairing_window_s = c.GetDoubleOr("pairing", "window_s", 0.02, Bounds::NonNegative());
+
+  s.ekf_enabled = c.GetBoolOr("ekf", "enabled", true);
+  if (s.ekf_enabled) {
+    s.ekf.process_noise_density =
+        Vec6(c.GetDoubles("ekf", "process_noise_density", 6, Bounds::NonNegative()));
+    if (c.Has("ekf", "initial_sigma"))
+      s.ekf.initial_sigma = Vec6(c.GetDoubles("ekf", "initial_sigma", 6, Bounds::Positive()));
+    s.ekf.default_sigma_m = spot_sigma;
+    s.ekf.gate_chi2 = o.gate_chi2;
+    if (!s.ekf.IsValid(&error)) c.Fail("ekf", "", error);
+  }
+
+  s.mounts.assign(s.modules, Eigen::Isometry3d::Identity());
+  for (int k = 1; k < s.modules; ++k) {
+    const std::string key = "mount_" + std::to_string(k);
+    if (c.Has("chain", key)) s.mounts[k] = toTransform(Vec6(c.GetDoubles("chain", key, 6)));
+  }
+  s.reference_utime = c.GetIntOr("reference", "utime", 0, 0);
+  return s;
+}
+
+}  // namespace civnav::displacement

@@ -1,0 +1,1 @@
+civnav_add_library(plot SOURCES src/plot.cpp PRIVATE_DEPS civnav::opencv)

@@ -1,0 +1,9 @@
+# Integration tests of the programs through file:// LCM logs (and a UDP multicast smoke test in a
+# private network namespace).
+civnav_add_test(programs_test SOURCES programs_test.cpp DEPS civnav::runtime civnav::core)
+target_compile_definitions(programs_test PRIVATE
+  ESTIMATOR_EXE="$<TARGET_FILE:displacement-estimator>"
+  SIM_EXE="$<TARGET_FILE:civnav-sim>"
+  EVAL_EXE="$<TARGET_FILE:civnav-eval>"
+  IMPORT_EXE="$<TARGET_FILE:civnav-import>")
+add_dependencies(programs_test displacement-estimator civnav-sim civnav-eval civnav-import)

@@ -1,0 +1,286 @@
+// The programs end to end: civnav-sim -> displacement-estimator -> civnav-eval through file://
+// logs; a log with corrupt, truncated and NaN-carrying messages; configuration errors; the spot
+// importer; and live UDP multicast inside a private network namespace.
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <civnav/chain_t.hpp>
+#include <civnav/displacement_t.hpp>
+#include <civnav/laser_spots_t.hpp>
+
+#include "civnav/core/csv.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Dir {
+  explicit Dir(const std::string& name)
+      : path(fs::temp_directory_path() / ("civnav_apps_" + name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~Dir() { fs::remove_all(path); }
+  std::string operator/(const std::string& f) const { return (path / f).string(); }
+  fs::path path;
+};
+
+// Runs a shell command; returns its exit status and stdout+stderr.
+int RunCmd(const std::string& cmd, std::string* output = nullptr) {
+  const std::string capture = fs::temp_directory_path() / ("civnav_cmd_" + std::to_string(::getpid()));
+  const int rc = std::system((cmd + " > " + capture + " 2>&1").c_str());
+  std::ifstream in(capture);
+  std::stringstream s;
+  s << in.rdbuf();
+  if (output) *output = s.str();
+  fs::remove(capture);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string Source(const std::string& rel) { return std::string(CIVNAV_SOURCE_DIR) + "/" + rel; }
+
+void WriteFile(const std::string& p, const std::string& text) { std::ofstream(p) << text; }
+
+// A short scenario: 3 modules, 20 s at 10 Hz, the paper's noise, screens split across hosts.
+void WriteScenario(const Dir& d, bool split) {
+  std::ifstream est(Source("config/demo_chain.ini"));
+  std::stringstream s;
+  s << est.rdbuf();
+  std::string text = s.str();
+  const auto pos = text.find("modules = 10");
+  text.replace(pos, 12, "modules = 3 ");
+  WriteFile(d / "est.ini", text);
+  WriteFile(d / "scenario.ini", std::string("[scenario]\nestimator_config = est.ini\n"
+                                            "duration_s = 20\nrate_hz = 10\nseed = 11\n"
+                                            "noise = uniform\nnoise_m = 0.001\nsplit_screens = ") +
+                                    (split ? "true" : "false") +
+                                    "\n[motion]\nbase = 0.1 1.02 100 0.001 0.002 0.003\n"
+                                    "amplitude = 0.01 0 0 0 0 0\nomega_rad_s = 0.1 0 0 0 0 0\n");
+}
+
+std::map<std::string, double> ReadSummary(const std::string& path) {
+  civnav::CsvReader r(path);
+  std::map<std::string, double> rmse;
+  std::vector<std::string> f;
+  while (r.Next(&f)) rmse[f[r.Column("estimate")] + "." + f[r.Column("parameter")]] = std::stod(f[r.Column("rmse")]);
+  return rmse;
+}
+
+TEST(Programs, SimEstimatorEvalThroughLogs) {
+  Dir d("pipeline");
+  WriteScenario(d, true);
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
+                    (d / "sim.lcmlog") + "?mode=w'", &out), 0) << out;
+  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
+                    (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
+                    "?mode=w' --results " + (d / "res"), &out), 0) << out;
+  // 201 epochs x 3 modules, each split into two messages; 603 solves + 603 EKF + 201 chains out.
+  EXPECT_NE(out.find("displacement-estimator: in 1206, out 1407, rejected 0"), std::string::npos) << out;
+  ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
+                    (d / "est.lcmlog") + " --results " + (d / "eval"), &out), 0) << out;
+  for (const char* f : {"res/poses.csv", "res/tracks.csv", "res/chain.csv", "res/displacement.csv",
+                        "res/module0.png", "eval/report.md", "eval/errors_module0.png",
+                        "eval/chain_sigma.png"}) {
+    EXPECT_TRUE(fs::exists(d / f)) << f;
+  }
+  const auto rmse = ReadSummary(d / "eval/summary.csv");
+  // +-1 mm uniform noise: x and y are determined to well under a millimetre per frame; psi to a
+  // few mrad (two lasers 0.1 m apart); the EKF averages frames and does better on x.
+  EXPECT_LT(rmse.at("solve.x"), 1.0e-3);
+  EXPECT_LT(rmse.at("solve.y"), 1.0e-3);
+  EXPECT_LT(rmse.at("solve.psi"), 8e-3);
+  EXPECT_LT(rmse.at("ekf.x"), rmse.at("solve.x"));
+  // poses.csv: one row per frame and module with the covariance upper triangle.
+  civnav::CsvReader poses(d / "res/poses.csv");
+  EXPECT_EQ(poses.header().size(), 2u + 6u + 2u + 21u);
+  EXPECT_EQ(poses.header().back(), "c55");
+  std::vector<std::string> f;
+  int rows = 0;
+  while (poses.Next(&f)) ++rows;
+  EXPECT_EQ(rows, 603);
+}
+
+// Appends raw bytes as an event of a log.
+void Append(lcm::LogFile* log, const std::string& channel, const std::vector<uint8_t>& bytes) {
+  lcm::LogEvent ev{};
+  ev.channel = channel;
+  ev.datalen = static_cast<int32_t>(bytes.size());
+  ev.data = const_cast<uint8_t*>(bytes.data());
+  log->writeEvent(&ev);
+}
+
+TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
+  Dir d("bad");
+  WriteScenario(d, false);
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
+                    (d / "sim.lcmlog") + "?mode=w'", &out), 0) << out;
+  // Copy the log, spoiling one spots message in three ways every 50.
+  int spoiled_corrupt = 0, spoiled_truncated = 0, spoiled_nan = 0, good = 0;
+  {
+    lcm::LogFile in(d / "sim.lcmlog", "r");
+    lcm::LogFile outlog(d / "bad.lcmlog", "w");
+    int n = 0;
+    while (const lcm::LogEvent* ev = in.readNextEvent()) {
+      std::vector<uint8_t> b(static_cast<uint8_t*>(ev->data), static_cast<uint8_t*>(ev->data) + ev->datalen);
+      if (ev->channel == "CIVNAV_SPOTS") {
+        ++n;
+        if (n % 50 == 1) {
+          auto c = b;
+          c[30] = 0x7f;  // inside the source string length or the spot count: corrupt
+          c[31] = 0xff;
+          Append(&outlog, ev->channel, c);
+          ++spoiled_corrupt;
+        } else if (n % 50 == 2) {
+          Append(&outlog, ev->channel, std::vector<uint8_t>(b.begin(), b.begin() + b.size() / 2));
+          ++spoiled_truncated;
+        } else if (n % 50 == 3) {
+          civnav::laser_spots_t m;
+          m.decode(b.data(), 0, static_cast<int>(b.size()));
+          m.spots[0].u_m = std::numeric_limits<double>::quiet_NaN();
+          std::vector<uint8_t> e(m.getEncodedSize());
+          m.encode(e.data(), 0, static_cast<int>(e.size()));
+          Append(&outlog, ev->channel, e);
+          ++spoiled_nan;
+        } else {
+          ++good;
+        }
+      }
+      Append(&outlog, ev->channel, b);  // the original always follows: nothing is lost
+    }
+  }
+  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
+                    (d / "bad.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
+                    "?mode=w'", &out), 0) << out;
+  const int spoiled = spoiled_corrupt + spoiled_truncated + spoiled_nan;
+  const int total = good + 2 * spoiled;  // every original, plus its spoiled copy
+  std::ostringstream expect;
+  expect << "in " << total << ", ";
+  EXPECT_NE(out.find(expect.str()), std::string::npos) << out;
+  EXPECT_NE(out.find("nan " + std::to_string(spoiled_nan)), std::string::npos) << out;
+  EXPECT_NE(out.find("undecodable " + std::to_string(spoiled_corrupt + spoiled_truncated)),
+            std::string::npos) << out;
+  // Every original frame was still solved and nothing published carries a NaN.
+  lcm::LogFile est(d / "est.lcmlog", "r");
+  int solves = 0;
+  while (const lcm::LogEvent* ev = est.readNextEvent()) {
+    if (ev->channel != "CIVNAV_DISPLACEMENT") continue;
+    civnav::displacement_t m;
+    ASSERT_GT(m.decode(ev->data, 0, ev->datalen), 0);
+    for (double v : m.pose) ASSERT_TRUE(std::isfinite(v));
+    ++solves;
+  }
+  EXPECT_EQ(solves, 201 * 3);
+}
+
+TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
+  Dir d("config");
+  std::string out;
+  const std::string base = Source("config/displacement_paper.ini");
+  std::ifstream in(base);
+  std::stringstream s;
+  s << in.rdbuf();
+  const std::string text = s.str();
+  struct Case { std::string from, to, expect; };
+  const std::vector<Case> cases = {
+      {"max_iterations = 20", "max_iteration = 20", "[solver] max_iteration: unknown key"},
+      {"rcond = 1e-9", "rcond = 1e-9x", "[solver] rcond:"},
+      {"nominal_distance_m = 100", "nominal_distance_m = -5", "[geometry] nominal_distance_m:"},
+      {"direction = 0 0 1\n[laser_a1]", "direction = 0 0 -1\n[laser_a1]", "[laser_a0] direction:"},
+      {"origin_m = 0 0.9 0\ndirection = 0 0 1", "origin_m = 0 0.9\ndirection = 0 0 1", "[laser_a1] origin_m:"},
+      {"window_s = 0.02", "window_s = 0.02\nwindow_s = 0.03", "[pairing] window_s: repeated key"},
+  };
+  for (const auto& c : cases) {
+    std::string t = text;
+    const auto pos = t.find(c.from);
+    ASSERT_NE(pos, std::string::npos) << c.from;
+    t.replace(pos, c.from.size(), c.to);
+    WriteFile(d / "c.ini", t);
+    EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "c.ini") +
+                      " --in 'file:///nonexistent?speed=0' --out 'file://" + (d / "o.lcmlog") + "?mode=w'",
+                  &out), 2) << c.to;
+    EXPECT_NE(out.find(d / "c.ini"), std::string::npos) << out;
+    EXPECT_NE(out.find(c.expect), std::string::npos) << c.expect << " in: " << out;
+    EXPECT_FALSE(fs::exists(d / "o.lcmlog")) << "LCM started before the config was validated";
+  }
+  EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "missing.ini"), &out), 2);
+  EXPECT_NE(out.find("missing.ini"), std::string::npos) << out;
+}
+
+TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
+  Dir d("import");
+  WriteFile(d / "spots.csv",
+            "utime,module,screen,laser,u_m,v_m\n"
+            "1000,0,A,0,0.1,-0.02\n"
+            "1000,0,A,1,0.1,-0.12\n"
+            "1000,0,B,0,-0.1,-0.02\n"
+            "1000,0,B,1,-0.1,-0.12\n"
+            "900,0,A,0,0.1,-0.02\n"          // goes backwards: restamped
+            "1100,0,C,0,0.1,-0.02\n"         // line 7: bad screen
+            "1200,0,A,0,abc,-0.02\n"         // line 8: bad number
+            "1300,1,B,0,-0.1,-0.02\n");
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(IMPORT_EXE) + " spots " + (d / "spots.csv") + " --out " + (d / "s.lcmlog"), &out), 0) << out;
+  EXPECT_NE(out.find("spots.csv:7: screen 'C'"), std::string::npos) << out;
+  EXPECT_NE(out.find("spots.csv:8: u_m 'abc'"), std::string::npos) << out;
+  EXPECT_NE(out.find("rows 8, messages 3, skipped 2, restamped 1"), std::string::npos) << out;
+  lcm::LogFile log(d / "s.lcmlog", "r");
+  std::vector<int64_t> utimes;
+  std::vector<int> counts;
+  while (const lcm::LogEvent* ev = log.readNextEvent()) {
+    EXPECT_EQ(ev->channel, "CIVNAV_SPOTS");
+    civnav::laser_spots_t m;
+    ASSERT_GT(m.decode(ev->data, 0, ev->datalen), 0);
+    utimes.push_back(m.utime);
+    counts.push_back(m.n_spots);
+  }
+  EXPECT_EQ(utimes, (std::vector<int64_t>{1000, 1001, 1300}));
+  EXPECT_EQ(counts, (std::vector<int>{4, 1, 1}));
+}
+
+TEST(Programs, VersionAndHelp) {
+  std::string out;
+  EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --version", &out), 0);
+  EXPECT_NE(out.find("displacement-estimator 0.1.0"), std::string::npos) << out;
+  EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --help", &out), 0);
+  EXPECT_NE(out.find("CIVNAV_SPOTS"), std::string::npos) << out;
+}
+
+TEST(Programs, LiveUdpMulticastInsidePrivateNamespace) {
+  std::string out;
+  if (RunCmd("unshare -n true", &out) != 0 || RunCmd("command -v ip", &out) != 0) {
+    GTEST_SKIP() << "network namespaces unavailable here (unshare -n or ip failed): " << out;
+  }
+  Dir d("udpm");
+  WriteFile(d / "spots.csv",
+            "utime,module,screen,laser,u_m,v_m\n"
+            "1000,0,A,0,0.1,-0.02\n1000,0,A,1,0.1,-0.12\n1000,0,B,0,-0.1,-0.02\n1000,0,B,1,-0.1,-0.12\n"
+            "2000,0,A,0,0.1,-0.02\n2000,0,A,1,0.1,-0.12\n2000,0,B,0,-0.1,-0.02\n2000,0,B,1,-0.1,-0.12\n");
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  const std::string script =
+      "set -e; ip link set lo up multicast on; ip route add 224.0.0.0/4 dev lo; " +
+      std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
+      " --in '" + url + "' --out '" + url + "' --results " + (d / "res") + " > " + (d / "est.out") +
+      " 2>&1 & pid=$!; sleep 1; " + IMPORT_EXE + " spots " + (d / "spots.csv") + " --out '" + url +
+      "'; sleep 1; kill -INT $pid; wait $pid";
+  ASSERT_EQ(RunCmd("unshare -n bash -c \"" + script + "\"", &out), 0) << out;
+  std::ifstream est(d / "est.out");
+  std::stringstream s;
+  s << est.rdbuf();
+  EXPECT_NE(s.str().find("displacement-estimator: in 2, out 6"), std::string::npos) << s.str();
+  civnav::CsvReader poses(d / "res/poses.csv");
+  std::vector<std::string> f;
+  int rows = 0;
+  while (poses.Next(&f)) ++rows;
+  EXPECT_EQ(rows, 2);
+}
+
+}  // namespace

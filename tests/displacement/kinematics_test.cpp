@@ -1,0 +1,196 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "civnav/displacement/kinematics.h"
+#include "test_util.h"
+
+namespace civnav::displacement {
+namespace {
+
+using testing::PaperTruth;
+
+TEST(Kinematics, PaperSanityNumbersOnScreenB) {
+  const ModuleGeometry g = ModuleGeometry::Paper();
+  Eigen::Vector2d uv0, uv1;
+  ASSERT_TRUE(PredictSpot(g, PaperTruth(), Screen::kB, 0, &uv0, nullptr));
+  ASSERT_TRUE(PredictSpot(g, PaperTruth(), Screen::kB, 1, &uv1, nullptr));
+  EXPECT_NEAR(uv0.x(), -0.100, 1e-3);
+  EXPECT_NEAR(uv0.y(), -0.020, 1e-3);
+  EXPECT_NEAR(uv1.x(), -0.100, 1e-3);
+  EXPECT_NEAR(uv1.y(), -0.120, 1e-3);
+}
+
+// The paper's printed equation 5 ("B rows") gives (0.106, -2.020, 0.106, -1.920) for these spots;
+// our derivation from B_T_A = A_T_B^-1 does not, and a direct geometric construction agrees with
+// ours.
+TEST(Kinematics, PaperEquation5BRowsAreNotReproduced) {
+  const ModuleGeometry g = ModuleGeometry::Paper();
+  const Vector6 P = PaperTruth();
+  const Eigen::Vector4d paper(0.106, -2.020, 0.106, -1.920);
+  Eigen::Vector4d ours;
+  Eigen::Vector2d uv;
+  ASSERT_TRUE(PredictSpot(g, P, Screen::kB, 0, &uv, nullptr));
+  ours.head<2>() = uv;
+  ASSERT_TRUE(PredictSpot(g, P, Screen::kB, 1, &uv, nullptr));
+  ours.tail<2>() = uv;
+  EXPECT_GT((ours - paper).cwiseAbs().maxCoeff(), 0.1);
+  // Independent construction: intersect the beam with the plane of screen B in A's frame.
+  const Eigen::Isometry3d A_T_B = toTransform(P);
+  const Eigen::Vector3d n = A_T_B.linear().col(2);
+  for (int i = 0; i < 2; ++i) {
+    const Laser& l = g.lasers_a[i];
+    const double s = n.dot(A_T_B.translation() - l.origin_m) / n.dot(l.direction);
+    const Eigen::Vector3d p_B = A_T_B.inverse() * (l.origin_m + s * l.direction);
+    EXPECT_NEAR(p_B.z(), 0.0, 1e-9);
+    EXPECT_NEAR(p_B.x(), ours[2 * i], 1e-12);
+    EXPECT_NEAR(p_B.y(), ours[2 * i + 1], 1e-12);
+  }
+}
+
+TEST(Kinematics, ScreenASpotsMatchGeometricConstruction) {
+  const ModuleGeometry g = ModuleGeometry::Paper();
+  const Vector6 P = PaperTruth();
+  const Eigen::Isometry3d A_T_B = toTransform(P);
+  for (int j = 0; j < 2; ++j) {
+    Eigen::Vector2d uv;
+    ASSERT_TRUE(PredictSpot(g, P, Screen::kA, j, &uv, nullptr));
+    const Eigen::Vector3d o = A_T_B * g.lasers_b[j].origin_m;
+    const Eigen::Vector3d d = A_T_B.linear() * g.lasers_b[j].direction;
+    const Eigen::Vector3d p = o - o.z() / d.z() * d;
+    EXPECT_NEAR(uv.x(), p.x(), 1e-12);
+    EXPECT_NEAR(uv.y(), p.y(), 1e-12);
+  }
+  // B's beams hit A about where the tilt of B puts them: x - z phi, y + z theta.
+  Eigen::Vector2d uv;
+  ASSERT_TRUE(PredictSpot(g, P, Screen::kA, 0, &uv, nullptr));
+  EXPECT_NEAR(uv.x(), 0.1 - 100 * 0.002 - 1.0 * 0.003, 2e-3);
+  EXPECT_NEAR(uv.y(), 1.02 + 1.0 + 100 * 0.001, 2e-3);
+}
+
+TEST(Kinematics, TransformRoundTrip) {
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> t(-200, 200), a(-1.5, 1.5), psi(-3.1, 3.1);
+  for (int i = 0; i < 1000; ++i) {
+    Vector6 p;
+    p << t(rng), t(rng), t(rng), a(rng), a(rng), psi(rng);
+    const Vector6 q = fromTransform(toTransform(p));
+    EXPECT_LT((p - q).cwiseAbs().maxCoeff(), 1e-9) << p.transpose() << " vs " << q.transpose();
+  }
+}
+
+TEST(Kinematics, TransformIsTxyzRxRyRz) {
+  Vector6 p;
+  p << 1, 2, 3, 0.1, 0.2, 0.3;
+  const Eigen::Isometry3d T = toTransform(p);
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()) *
+                             Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()))
+                                .toRotationMatrix();
+  EXPECT_TRUE(T.linear().isApprox(R, 1e-15));
+  EXPECT_TRUE(T.translation().isApprox(Eigen::Vector3d(1, 2, 3)));
+  // p_A = R p_B + t: B's origin is at t in A.
+  EXPECT_TRUE((T * Eigen::Vector3d::Zero()).isApprox(Eigen::Vector3d(1, 2, 3)));
+}
+
+TEST(Kinematics, ScreenBSpotsDoNotDependOnZForParallelBeams) {
+  const ModuleGeometry g = ModuleGeometry::Paper();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> dz(-20, 20);
+  for (int i = 0; i < 100; ++i) {
+    Vector6 P = PaperTruth();
+    Vector6 Q = P;
+    Q[kZ] += dz(rng);
+    for (int l = 0; l < 2; ++l) {
+      Eigen::Vector2d a, b;
+      ASSERT_TRUE(PredictSpot(g, P, Screen::kB, l, &a, nullptr));
+      ASSERT_TRUE(PredictSpot(g, Q, Screen::kB, l, &b, nullptr));
+      EXPECT_NEAR((a - b).norm(), 0.0, 1e-12);
+    }
+    // ... while screen A's spots do move with z when B is tilted.
+    Eigen::Vector2d a, b;
+    ASSERT_TRUE(PredictSpot(g, P, Screen::kA, 0, &a, nullptr));
+    ASSERT_TRUE(PredictSpot(g, Q, Screen::kA, 0, &b, nullptr));
+    EXPECT_GT((a - b).norm(), 1e-3 * std::abs(Q[kZ] - P[kZ]) * 0.5);
+  }
+}
+
+TEST(Kinematics, MissingBeamsReportFalse) {
+  ModuleGeometry g = ModuleGeometry::Paper();
+  Vector6 P = PaperTruth();
+  P[kTheta] = M_PI / 2;  // screen B edge-on to A's beams
+  Eigen::Vector2d uv(7, 7);
+  EXPECT_FALSE(PredictSpot(g, P, Screen::kB, 0, &uv, nullptr));
+  EXPECT_EQ(uv, Eigen::Vector2d(7, 7));
+  P = PaperTruth();
+  P[kZ] = -100;  // screen B behind A's lasers
+  EXPECT_FALSE(PredictSpot(g, P, Screen::kB, 0, &uv, nullptr));
+  EXPECT_FALSE(PredictSpot(g, PaperTruth(), Screen::kB, 2, &uv, nullptr));
+  double range = 0;
+  EXPECT_FALSE(PredictRange(g, PaperTruth(), &range, nullptr));
+}
+
+TEST(Kinematics, DistanceMeterMeasuresZAtNominalAttitude) {
+  ModuleGeometry g = ModuleGeometry::Paper();
+  g.distance_meter = DistanceMeter{};
+  Vector6 P = Vector6::Zero();
+  P << 0.3, -0.2, 97.5, 0, 0, 0.01;
+  double range = 0;
+  ASSERT_TRUE(PredictRange(g, P, &range, nullptr));
+  EXPECT_NEAR(range, 97.5, 1e-12);
+  ASSERT_TRUE(PredictRange(g, PaperTruth(), &range, nullptr));
+  EXPECT_NEAR(range, 100.0, 0.01);
+}
+
+TEST(Kinematics, PredictAllListsScreenAThenScreenB) {
+  ModuleGeometry g = ModuleGeometry::Paper();
+  g.distance_meter = DistanceMeter{};
+  const Observation obs = PredictAll(g, PaperTruth(), 0.002);
+  ASSERT_EQ(obs.spots.size(), 4u);
+  EXPECT_EQ(obs.spots[0].screen, Screen::kA);
+  EXPECT_EQ(obs.spots[1].screen, Screen::kA);
+  EXPECT_EQ(obs.spots[1].laser, 1);
+  EXPECT_EQ(obs.spots[2].screen, Screen::kB);
+  EXPECT_EQ(obs.spots[3].sigma_m, 0.002);
+  ASSERT_TRUE(obs.range_m.has_value());
+  EXPECT_EQ(obs.range_sigma_m, 0.002);
+}
+
+TEST(ModuleGeometry, ValidationNamesTheField) {
+  std::string error;
+  EXPECT_TRUE(ModuleGeometry::Paper().IsValid(&error)) << error;
+  ModuleGeometry g = ModuleGeometry::Paper();
+  g.lasers_a[1].direction = Eigen::Vector3d(0, 0, 2);
+  EXPECT_FALSE(g.IsValid(&error));
+  EXPECT_NE(error.find("lasers_a[1].direction"), std::string::npos) << error;
+  g = ModuleGeometry::Paper();
+  g.lasers_b[0].direction = Eigen::Vector3d::Zero();
+  EXPECT_FALSE(g.IsValid(&error));
+  EXPECT_NE(error.find("lasers_b[0].direction"), std::string::npos) << error;
+  g = ModuleGeometry::Paper();
+  g.lasers_b[1].direction = Eigen::Vector3d(1, 0, 0);  // parallel to screen A
+  EXPECT_FALSE(g.IsValid(&error));
+  EXPECT_NE(error.find("lasers_b[1]"), std::string::npos) << error;
+  g = ModuleGeometry::Paper();
+  g.lasers_a[0].direction = Eigen::Vector3d(0, 0, -1);  // away from screen B
+  EXPECT_FALSE(g.IsValid(&error));
+  g = ModuleGeometry::Paper();
+  g.lasers_a.resize(9);
+  EXPECT_FALSE(g.IsValid(&error));
+  EXPECT_NE(error.find("lasers_a"), std::string::npos) << error;
+  g = ModuleGeometry::Paper();
+  g.nominal_distance_m = 0;
+  EXPECT_FALSE(g.IsValid(&error));
+  EXPECT_NE(error.find("nominal_distance_m"), std::string::npos) << error;
+  g = ModuleGeometry::Paper();
+  g.distance_meter = DistanceMeter{{0, 0, 0}, {0, 0, 0.5}};
+  EXPECT_FALSE(g.IsValid(&error));
+  EXPECT_NE(error.find("distance_meter"), std::string::npos) << error;
+  g = ModuleGeometry::Paper();
+  g.lasers_a[0].origin_m.x() = NAN;
+  EXPECT_FALSE(g.IsValid(&error));
+  EXPECT_NE(error.find("lasers_a[0].origin_m"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace civnav::displacement

@@ -1,0 +1,88 @@
+#include "civnav/displacement/config_io.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace civnav::displacement {
+namespace {
+
+std::string PaperText() {
+  std::ifstream in(std::string(CIVNAV_SOURCE_DIR) + "/config/displacement_paper.ini");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Replace(std::string t, const std::string& from, const std::string& to) {
+  const auto pos = t.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  if (pos != std::string::npos) t.replace(pos, from.size(), to);
+  return t;
+}
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    const Config c = Config::FromString(text, "t.ini");
+    LoadEstimatorSettings(c);
+    c.CheckAllUsed();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ConfigIo, PaperConfigGivesThePaperGeometry) {
+  const Config c = Config::FromString(PaperText(), "paper.ini");
+  const EstimatorSettings s = LoadEstimatorSettings(c);
+  EXPECT_NO_THROW(c.CheckAllUsed());
+  EXPECT_EQ(s.modules, 1);
+  ASSERT_EQ(s.geometry.lasers_a.size(), 2u);
+  ASSERT_EQ(s.geometry.lasers_b.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.geometry.lasers_a[1].origin_m.y(), 0.9);
+  EXPECT_DOUBLE_EQ(s.geometry.lasers_b[0].direction.z(), -1.0);
+  EXPECT_DOUBLE_EQ(s.geometry.nominal_distance_m, 100.0);
+  EXPECT_FALSE(s.geometry.distance_meter.has_value());
+  EXPECT_DOUBLE_EQ(s.start[kZ], 100.0);
+  EXPECT_DOUBLE_EQ(s.solver.z_prior_sigma_m, 0.05);
+  EXPECT_TRUE(s.ekf_enabled);
+  EXPECT_DOUBLE_EQ(s.ekf.process_noise_density[kZ], 0.0);
+  ASSERT_EQ(s.mounts.size(), 1u);
+  EXPECT_TRUE(s.mounts[0].isApprox(Eigen::Isometry3d::Identity()));
+}
+
+TEST(ConfigIo, ImpossibleGeometryNamesSectionAndKey) {
+  const std::string t = PaperText();
+  EXPECT_NE(ErrorOf(Replace(t, "direction = 0 0 1\n[laser_a1]", "direction = 0 0 -1\n[laser_a1]"))
+                .find("t.ini: [laser_a0] direction: must point towards screen B"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(t, "direction = 0 0 1\n[laser_a1]", "direction = 0 0 0\n[laser_a1]"))
+                .find("t.ini: [laser_a0] direction: is the zero vector"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(t, "z_prior_sigma_m = 0.05", "z_prior_sigma_m = 0"))
+                .find("t.ini: [solver] z_prior_sigma_m: 0 disables the z prior"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(t, "method = gauss-newton", "method = newton"))
+                .find("t.ini: [solver] method:"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(t + "\n[laser_a5]\norigin_m = 0 0 0\ndirection = 0 0 1\n").find("laser_a5"),
+            std::string::npos);
+}
+
+TEST(ConfigIo, DistanceMeterAndMountsAreRead) {
+  std::string t = Replace(PaperText(), "modules = 1 ", "modules = 3 ");
+  t += "\n[distance_meter]\norigin_m = 0 0 0\ndirection = 0 0 2\n"
+       "[chain]\nmount_2 = 0 0 0.5 0 0 0\n";
+  const Config c = Config::FromString(t, "t.ini");
+  const EstimatorSettings s = LoadEstimatorSettings(c);
+  EXPECT_NO_THROW(c.CheckAllUsed());
+  ASSERT_TRUE(s.geometry.distance_meter.has_value());
+  EXPECT_DOUBLE_EQ(s.geometry.distance_meter->direction.z(), 1.0);  // normalised
+  ASSERT_EQ(s.mounts.size(), 3u);
+  EXPECT_TRUE(s.mounts[1].isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_DOUBLE_EQ(s.mounts[2].translation().z(), 0.5);
+}
+
+}  // namespace
+}  // namespace civnav::displacement
