@@ -135,8 +135,9 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
         ++n;
         if (n % 50 == 1) {
           auto c = b;
-          c[30] = 0x7f;  // inside the source string length or the spot count: corrupt
-          c[31] = 0xff;
+          // n_spots (after hash 8, utime 8, "sim" 4+4, module 4) claims 32767 spots
+          c[28] = 0x7f;
+          c[29] = 0xff;
           Append(&outlog, ev->channel, c);
           ++spoiled_corrupt;
         } else if (n % 50 == 2) {
@@ -194,7 +195,7 @@ TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
       {"max_iterations = 20", "max_iteration = 20", "[solver] max_iteration: unknown key"},
       {"rcond = 1e-9", "rcond = 1e-9x", "[solver] rcond:"},
       {"nominal_distance_m = 100", "nominal_distance_m = -5", "[geometry] nominal_distance_m:"},
-      {"direction = 0 0 1\n[laser_a1]", "direction = 0 0 -1\n[laser_a1]", "[laser_a0] direction:"},
+      {"direction = 0 0 1            ;", "direction = 0 0 -1 ;", "[laser_a0] direction:"},
       {"origin_m = 0 0.9 0\ndirection = 0 0 1", "origin_m = 0 0.9\ndirection = 0 0 1", "[laser_a1] origin_m:"},
       {"window_s = 0.02", "window_s = 0.02\nwindow_s = 0.03", "[pairing] window_s: repeated key"},
   };
@@ -271,7 +272,8 @@ TEST(Programs, LiveUdpMulticastInsidePrivateNamespace) {
       " --in '" + url + "' --out '" + url + "' --results " + (d / "res") + " > " + (d / "est.out") +
       " 2>&1 & pid=$!; sleep 1; " + IMPORT_EXE + " spots " + (d / "spots.csv") + " --out '" + url +
       "'; sleep 1; kill -INT $pid; wait $pid";
-  ASSERT_EQ(RunCmd("unshare -n bash -c \"" + script + "\"", &out), 0) << out;
+  WriteFile(d / "live.sh", script);
+  ASSERT_EQ(RunCmd("unshare -n bash " + (d / "live.sh"), &out), 0) << out;
   std::ifstream est(d / "est.out");
   std::stringstream s;
   s << est.rdbuf();

@@ -59,7 +59,7 @@ TEST(MonteCarlo, RmseWithinBoundAndNeesConsistentWithZAtPrior) {
     const double b = std::sqrt(bound(i, i));
     std::printf("%-6s %14.6e %14.6e %8.3f\n", kNames[i], rmse[i], b, rmse[i] / b);
     if (i == kZ) {
-      EXPECT_LT(rmse[i], 1e-9);  // held exactly by the prior
+      EXPECT_LT(rmse[i], 1e-4 * b);  // held by the prior (A spots move with z only via tan(phi))
     } else {
       EXPECT_LE(rmse[i], 1.25 * b) << kNames[i];
       EXPECT_GE(rmse[i], 0.75 * b) << kNames[i];  // and not suspiciously good

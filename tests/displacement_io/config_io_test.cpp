@@ -54,10 +54,10 @@ TEST(ConfigIo, PaperConfigGivesThePaperGeometry) {
 
 TEST(ConfigIo, ImpossibleGeometryNamesSectionAndKey) {
   const std::string t = PaperText();
-  EXPECT_NE(ErrorOf(Replace(t, "direction = 0 0 1\n[laser_a1]", "direction = 0 0 -1\n[laser_a1]"))
+  EXPECT_NE(ErrorOf(Replace(t, "direction = 0 0 1            ;", "direction = 0 0 -1            ;"))
                 .find("t.ini: [laser_a0] direction: must point towards screen B"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(t, "direction = 0 0 1\n[laser_a1]", "direction = 0 0 0\n[laser_a1]"))
+  EXPECT_NE(ErrorOf(Replace(t, "direction = 0 0 1            ;", "direction = 0 0 0            ;"))
                 .find("t.ini: [laser_a0] direction: is the zero vector"),
             std::string::npos);
   EXPECT_NE(ErrorOf(Replace(t, "z_prior_sigma_m = 0.05", "z_prior_sigma_m = 0"))
@@ -65,6 +65,8 @@ TEST(ConfigIo, ImpossibleGeometryNamesSectionAndKey) {
             std::string::npos);
   EXPECT_NE(ErrorOf(Replace(t, "method = gauss-newton", "method = newton"))
                 .find("t.ini: [solver] method:"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(t + "\n[chain]\nmount_1 = 0 0 0 0 0 0\n").find("t.ini: [chain] mount_1: unknown key"),
             std::string::npos);
   EXPECT_NE(ErrorOf(t + "\n[laser_a5]\norigin_m = 0 0 0\ndirection = 0 0 1\n").find("laser_a5"),
             std::string::npos);

@@ -109,11 +109,20 @@ EstimatorSettings LoadEstimatorSettings(const Config& c) {
     if (!s.ekf.IsValid(&error)) c.Fail("ekf", "", error);
   }
 
+  // [chain] holds only mount_<k> keys, k = 1 .. modules-1; each is checked here.
   s.mounts.assign(s.modules, Eigen::Isometry3d::Identity());
-  for (int k = 1; k < s.modules; ++k) {
-    const std::string key = "mount_" + std::to_string(k);
-    if (c.Has("chain", key)) s.mounts[k] = toTransform(Vec6(c.GetDoubles("chain", key, 6)));
+  for (const std::string& key : c.Keys("chain")) {
+    int k = -1;
+    if (key.rfind("mount_", 0) == 0 && key.size() > 6 &&
+        key.find_first_not_of("0123456789", 6) == std::string::npos && key.size() < 12)
+      k = std::stoi(key.substr(6));
+    if (k < 1 || k >= s.modules)
+      c.Fail("chain", key,
+             "unknown key: expected mount_1 .. mount_" + std::to_string(s.modules - 1) +
+                 " (station k's frame to module k's station A)");
+    s.mounts[k] = toTransform(Vec6(c.GetDoubles("chain", key, 6)));
   }
+  c.DeclareOptionalSection("chain");  // may be empty: every key in it was checked above
   s.reference_utime = c.GetIntOr("reference", "utime", 0, 0);
   return s;
 }
