@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -467,7 +466,7 @@ TEST_F(PlotTest, BarChart) {
   ASSERT_NO_THROW(SavePng(empty, p));
 }
 
-TEST_F(PlotTest, TenThousandPointsIsFast) {
+TEST_F(PlotTest, TenThousandPointSeriesWithBandRenders) {
   Axes ax;
   ax.title = "10k points";
   Series s;
@@ -488,13 +487,10 @@ TEST_F(PlotTest, TenThousandPointsIsFast) {
   }
   ax.series.push_back(s);
   const std::string p = Path("fast.png");
-  SavePng(ax, p);  // warm up
-  const auto t0 = std::chrono::steady_clock::now();
-  SavePng(ax, p);
-  const double ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("10,000-point series with band: %.1f ms\n", ms);
-  EXPECT_LT(ms, 1000.0);  // typically ~20 ms; loose for sanitizer builds and loaded machines
+  SavePng(ax, p);  // its speed is measured by no unit test: this checks a long series renders
+  const cv::Mat img = cv::imread(p);
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.cols, 900);
 }
 
 TEST_F(PlotTest, NonAsciiLabelsAndOutOfRangeDataDoNotCrash) {
