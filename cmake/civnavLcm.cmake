@@ -47,7 +47,8 @@ function(civnav_lcm_generate)
   add_custom_target(${A_TARGET}_gen DEPENDS ${headers})
   add_library(${A_TARGET} INTERFACE)
   add_dependencies(${A_TARGET} ${A_TARGET}_gen)
-  target_include_directories(${A_TARGET} INTERFACE $<BUILD_INTERFACE:${out}>)
+  # SYSTEM: lcm-gen's code draws -Wpedantic warnings that are not ours to fix.
+  target_include_directories(${A_TARGET} SYSTEM INTERFACE $<BUILD_INTERFACE:${out}>)
   target_link_libraries(${A_TARGET} INTERFACE LCM::lcm)
   set_property(TARGET ${A_TARGET} PROPERTY CIVNAV_LCM_HEADER_DIR ${out})
 

@@ -54,11 +54,17 @@ void Read(const std::string& path, bool truth, Logs* logs, uint64_t* bad) {
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
     if (truth && ev->channel == "GT_DISPLACEMENT") {
       civnav::displacement_t m;
-      if (!Decode(ev, &m)) { ++*bad; continue; }
+      if (!Decode(ev, &m)) {
+        ++*bad;
+        continue;
+      }
       logs->truth[{m.module, m.utime}] = civnav::convert::PoseOf(m);
     } else if (truth && ev->channel == "GT_CHAIN") {
       civnav::chain_t m;
-      if (!Decode(ev, &m)) { ++*bad; continue; }
+      if (!Decode(ev, &m)) {
+        ++*bad;
+        continue;
+      }
       for (const auto& s : m.stations) {
         Vector6 p;
         for (int i = 0; i < 6; ++i) p[i] = s.pose[i];
@@ -67,13 +73,19 @@ void Read(const std::string& path, bool truth, Logs* logs, uint64_t* bad) {
     } else if (!truth && (ev->channel == "CIVNAV_DISPLACEMENT" ||
                           ev->channel == "CIVNAV_DISPLACEMENT_TRACK")) {
       civnav::displacement_t m;
-      if (!Decode(ev, &m)) { ++*bad; continue; }
+      if (!Decode(ev, &m)) {
+        ++*bad;
+        continue;
+      }
       auto& dst = ev->channel == "CIVNAV_DISPLACEMENT" ? logs->solve : logs->ekf;
       dst[{m.module, m.utime}] = {civnav::convert::PoseOf(m), civnav::convert::CovarianceOf(m),
                                   m.status};
     } else if (!truth && ev->channel == "CIVNAV_CHAIN") {
       civnav::chain_t m;
-      if (!Decode(ev, &m)) { ++*bad; continue; }
+      if (!Decode(ev, &m)) {
+        ++*bad;
+        continue;
+      }
       for (const auto& s : m.stations) {
         Estimate e;
         for (int i = 0; i < 6; ++i) {
@@ -93,10 +105,12 @@ std::pair<double, double> NeesBand(int dof, size_t n) {
   const double k = static_cast<double>(dof) * static_cast<double>(n);
   const double a = 2.0 / (9.0 * k);
   auto quantile = [&](double z) { return k * std::pow(1 - a + z * std::sqrt(a), 3); };
-  return {quantile(-1.959964) / static_cast<double>(n), quantile(1.959964) / static_cast<double>(n)};
+  return {quantile(-1.959964) / static_cast<double>(n),
+          quantile(1.959964) / static_cast<double>(n)};
 }
 
 struct Stats {
+  explicit Stats(std::string n) : name(std::move(n)) {}
   std::string name;
   size_t n = 0;
   Vector6 sum_sq = Vector6::Zero();
@@ -138,7 +152,8 @@ std::string Num(double v) {
 }
 
 void WriteStats(const std::vector<const Stats*>& all, civnav::CsvWriter* csv, std::ostream& md) {
-  md << "| estimate | frames | parameter | RMSE | mean error | RMS reported sigma | RMSE / sigma |\n"
+  md << "| estimate | frames | parameter | RMSE | mean error | RMS reported sigma | RMSE / sigma "
+        "|\n"
         "|---|---|---|---|---|---|---|\n";
   for (const Stats* s : all) {
     for (int i = 0; i < 6; ++i) {
@@ -146,8 +161,14 @@ void WriteStats(const std::vector<const Stats*>& all, civnav::CsvWriter* csv, st
       md << "| " << s->name << " | " << s->n << " | " << kNames[i] << " (" << kUnits[i] << ") | "
          << Num(s->Rmse(i)) << " | " << Num(mean) << " | " << Num(s->MeanSigma(i)) << " | "
          << Num(s->Rmse(i) / s->MeanSigma(i)) << " |\n";
-      csv->Begin().Str(s->name).Int(static_cast<int64_t>(s->n)).Str(kNames[i]).Real(s->Rmse(i))
-          .Real(mean).Real(s->MeanSigma(i)).End();
+      csv->Begin()
+          .Str(s->name)
+          .Int(static_cast<int64_t>(s->n))
+          .Str(kNames[i])
+          .Real(s->Rmse(i))
+          .Real(mean)
+          .Real(s->MeanSigma(i))
+          .End();
     }
   }
   md << "\n| estimate | mean NEES (x, y, psi; 3 dof) | 95% band | mean NEES (6 dof) | 95% band |\n"
@@ -158,8 +179,9 @@ void WriteStats(const std::vector<const Stats*>& all, civnav::CsvWriter* csv, st
     const auto b6 = NeesBand(6, s->n);
     const double m3 = s->nees3 / s->n;
     const double m6 = s->nees6 / s->n;
-    md << "| " << s->name << " | " << Num(m3) << (m3 >= b3.first && m3 <= b3.second ? " (in)" : " (OUT)")
-       << " | [" << Num(b3.first) << ", " << Num(b3.second) << "] | " << Num(m6)
+    md << "| " << s->name << " | " << Num(m3)
+       << (m3 >= b3.first && m3 <= b3.second ? " (in)" : " (OUT)") << " | [" << Num(b3.first)
+       << ", " << Num(b3.second) << "] | " << Num(m6)
        << (m6 >= b6.first && m6 <= b6.second ? " (in)" : " (OUT)") << " | [" << Num(b6.first)
        << ", " << Num(b6.second) << "] |\n";
   }
@@ -206,13 +228,16 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
   civnav::CsvWriter errors((fs::path(out) / "errors.csv").string(),
                            {"utime", "module", "estimate", "ex_m", "ey_m", "ez_m", "etheta_rad",
                             "ephi_rad", "epsi_rad", "status"});
-  Stats solve_all{"solve"}, ekf_all{"ekf"}, solve_m0{"solve"}, ekf_m0{"ekf"};
+  Stats solve_all("solve"), ekf_all("ekf"), solve_m0("solve"), ekf_m0("ekf");
   size_t unmatched = 0;
   for (const auto* src : {&logs.solve, &logs.ekf}) {
     const bool is_solve = src == &logs.solve;
     for (const auto& [key, est] : *src) {
       const auto it = logs.truth.find(key);
-      if (it == logs.truth.end()) { ++unmatched; continue; }
+      if (it == logs.truth.end()) {
+        ++unmatched;
+        continue;
+      }
       const Vector6 e = est.pose - it->second;
       auto r = errors.Begin();
       r.Int(key.second).Int(key.first).Str(is_solve ? "solve" : "ekf");
@@ -229,12 +254,13 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
   int stations = 0;
   for (const auto& [k, v] : logs.truth_chain) stations = std::max(stations, k.first + 1);
   std::vector<Stats> per_station;
-  for (int s = 0; s < stations; ++s) per_station.push_back(Stats{"station " + std::to_string(s)});
+  for (int s = 0; s < stations; ++s) per_station.emplace_back("station " + std::to_string(s));
   for (const auto& [key, est] : logs.chain) {
     const auto it = logs.truth_chain.find(key);
     if (it == logs.truth_chain.end() || key.first == 0) continue;
     Matrix6 c = est.cov;
-    per_station[key.first].Add(static_cast<double>(key.second - t0) * 1e-6, est.pose - it->second, c);
+    per_station[key.first].Add(static_cast<double>(key.second - t0) * 1e-6, est.pose - it->second,
+                               c);
   }
 
   std::ofstream md((fs::path(out) / "report.md").string());
@@ -246,26 +272,29 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
      << "Errors are estimate - truth of A_T_B = T(x,y,z) Rx(theta) Ry(phi) Rz(psi). With parallel "
         "beams z is held at its prior, so its error is the truth's offset from the nominal "
         "distance.\n\n";
-  civnav::CsvWriter summary((fs::path(out) / "summary.csv").string(),
-                            {"estimate", "frames", "parameter", "rmse", "mean_error",
-                             "rms_reported_sigma"});
+  civnav::CsvWriter summary(
+      (fs::path(out) / "summary.csv").string(),
+      {"estimate", "frames", "parameter", "rmse", "mean_error", "rms_reported_sigma"});
   WriteStats({&solve_all, &ekf_all}, &summary, md);
-  PlotErrors(solve_m0, &ekf_m0, "module 0: estimate - truth", (fs::path(out) / "errors_module0.png").string());
+  PlotErrors(solve_m0, &ekf_m0, "module 0: estimate - truth",
+             (fs::path(out) / "errors_module0.png").string());
   md << "![module 0 errors](errors_module0.png)\n\n";
 
   if (stations > 1) {
     md << "## Chain: stations relative to station 0\n\n";
     std::vector<const Stats*> ptrs;
     for (int s = 1; s < stations; ++s) ptrs.push_back(&per_station[s]);
-    civnav::CsvWriter chain_csv((fs::path(out) / "chain_summary.csv").string(),
-                                {"estimate", "frames", "parameter", "rmse", "mean_error",
-                                 "rms_reported_sigma"});
+    civnav::CsvWriter chain_csv(
+        (fs::path(out) / "chain_summary.csv").string(),
+        {"estimate", "frames", "parameter", "rmse", "mean_error", "rms_reported_sigma"});
     WriteStats(ptrs, &chain_csv, md);
     civnav::plot::Axes ax;
     ax.title = "chain: RMSE and RMS reported sigma of y per station";
     ax.xlabel = "station";
     ax.ylabel = "y (m)";
-    civnav::plot::Series rm{"RMSE y"}, sg{"reported sigma y"};
+    civnav::plot::Series rm, sg;
+    rm.label = "RMSE y";
+    sg.label = "reported sigma y";
     for (int s = 1; s < stations; ++s) {
       rm.x.push_back(s);
       rm.y.push_back(per_station[s].Rmse(1));
@@ -296,9 +325,18 @@ int main(int argc, char** argv) {
       "report.md, errors.csv, summary.csv, chain_summary.csv and PNG plots into DIR.\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--help" || a == "-h") { std::cout << usage; return 0; }
-    if (a == "--version") { std::cout << "civnav-eval " << civnav::runtime::Version() << "\n"; return 0; }
-    std::string* dst = a == "--truth" ? &truth : a == "--run" ? &run : a == "--results" ? &results : nullptr;
+    if (a == "--help" || a == "-h") {
+      std::cout << usage;
+      return 0;
+    }
+    if (a == "--version") {
+      std::cout << "civnav-eval " << civnav::runtime::Version() << "\n";
+      return 0;
+    }
+    std::string* dst = a == "--truth"     ? &truth
+                       : a == "--run"     ? &run
+                       : a == "--results" ? &results
+                                          : nullptr;
     if (dst == nullptr || i + 1 >= argc) {
       std::cerr << "civnav-eval: bad option '" << a << "'\n" << usage;
       return 2;

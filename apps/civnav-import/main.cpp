@@ -75,7 +75,8 @@ bool ParseReal(const std::string& s, double* v) {
   return errno == 0 && end == s.c_str() + s.size() && std::isfinite(*v);
 }
 
-int ImportSpots(const std::string& path, const std::string& out_target, const std::string& channel) {
+int ImportSpots(const std::string& path, const std::string& out_target,
+                const std::string& channel) {
   civnav::CsvReader csv(path);
   const char* const names[6] = {"utime", "module", "screen", "laser", "u_m", "v_m"};
   int col[6];
@@ -129,12 +130,30 @@ int ImportSpots(const std::string& path, const std::string& out_target, const st
     long long utime = 0, module = 0, laser = 0;
     double u = 0, v = 0;
     const std::string& screen = f[col[2]];
-    if (!ParseInt(f[col[0]], &utime) || utime < 0) { reject("utime '" + f[col[0]] + "' is not a non-negative integer"); continue; }
-    if (!ParseInt(f[col[1]], &module) || module < 0 || module > 1000000) { reject("module '" + f[col[1]] + "' is not a module index"); continue; }
-    if (screen != "A" && screen != "B") { reject("screen '" + screen + "' is neither A nor B"); continue; }
-    if (!ParseInt(f[col[3]], &laser) || laser < 0 || laser > 32767) { reject("laser '" + f[col[3]] + "' is not a laser index"); continue; }
-    if (!ParseReal(f[col[4]], &u)) { reject("u_m '" + f[col[4]] + "' is not a finite number"); continue; }
-    if (!ParseReal(f[col[5]], &v)) { reject("v_m '" + f[col[5]] + "' is not a finite number"); continue; }
+    if (!ParseInt(f[col[0]], &utime) || utime < 0) {
+      reject("utime '" + f[col[0]] + "' is not a non-negative integer");
+      continue;
+    }
+    if (!ParseInt(f[col[1]], &module) || module < 0 || module > 1000000) {
+      reject("module '" + f[col[1]] + "' is not a module index");
+      continue;
+    }
+    if (screen != "A" && screen != "B") {
+      reject("screen '" + screen + "' is neither A nor B");
+      continue;
+    }
+    if (!ParseInt(f[col[3]], &laser) || laser < 0 || laser > 32767) {
+      reject("laser '" + f[col[3]] + "' is not a laser index");
+      continue;
+    }
+    if (!ParseReal(f[col[4]], &u)) {
+      reject("u_m '" + f[col[4]] + "' is not a finite number");
+      continue;
+    }
+    if (!ParseReal(f[col[5]], &v)) {
+      reject("v_m '" + f[col[5]] + "' is not a finite number");
+      continue;
+    }
     if (msg && (source_utime != utime || msg->module != module)) flush();
     if (!msg) {
       msg.emplace();

@@ -93,10 +93,10 @@ class SimNode : public civnav::runtime::Node {
                                          f.observation, cv::Screens::kOnlyB));
         }
       }
-      ctx.Publish(ctx.Channel("truth_chain"),
-                  cv::ToChainMessage(utime, "truth",
-                                     civnav::displacement::ComposeChain(truth, zeros,
-                                                                        settings_.mounts)));
+      ctx.Publish(
+          ctx.Channel("truth_chain"),
+          cv::ToChainMessage(utime, "truth",
+                             civnav::displacement::ComposeChain(truth, zeros, settings_.mounts)));
     }
   }
 

@@ -57,7 +57,8 @@ EstimatorNode::EstimatorNode(displacement::EstimatorSettings settings,
       track_plot_(static_cast<size_t>(s_.modules)) {
   for (auto& m : modules_) {
     m.start = s_.start;
-    if (s_.ekf_enabled) m.ekf = std::make_unique<displacement::DisplacementEkf>(s_.geometry, s_.ekf);
+    if (s_.ekf_enabled)
+      m.ekf = std::make_unique<displacement::DisplacementEkf>(s_.geometry, s_.ekf);
   }
   station_plot_.values.resize(3);
   for (auto& p : solve_plot_) p.values.resize(3);
@@ -76,8 +77,8 @@ EstimatorNode::EstimatorNode(displacement::EstimatorSettings settings,
     displacement_csv_ = std::make_unique<CsvWriter>(
         (dir / "displacement.csv").string(),
         std::vector<std::string>{"utc", "utime", "station", "dx_mm", "dy_mm", "dz_mm",
-                                 "dtheta_mrad", "dphi_mrad", "dpsi_mrad", "sx_mm", "sy_mm",
-                                 "sz_mm", "stheta_mrad", "sphi_mrad", "spsi_mrad"});
+                                 "dtheta_mrad", "dphi_mrad", "dpsi_mrad", "sx_mm", "sy_mm", "sz_mm",
+                                 "stheta_mrad", "sphi_mrad", "spsi_mrad"});
   }
 }
 
@@ -88,8 +89,8 @@ void EstimatorNode::Start(runtime::Context& ctx) {
 
 void EstimatorNode::OnSpots(runtime::Context& ctx, const laser_spots_t& msg) {
   if (msg.module >= s_.modules) {
-    ctx.Reject("value", "spots for module " + std::to_string(msg.module) + ", but [geometry] modules = " +
-                            std::to_string(s_.modules));
+    ctx.Reject("value", "spots for module " + std::to_string(msg.module) +
+                            ", but [geometry] modules = " + std::to_string(s_.modules));
     return;
   }
   displacement::Observation part;
@@ -252,11 +253,11 @@ void EstimatorNode::WritePlots() const {
       plot::Axes ax;
       ax.xlabel = "time (s)";
       ax.ylabel = labels[q];
-      ax.series.push_back({"solve", solve_plot_[m].t_s, solve_plot_[m].values[q],
-                           plot::Style::kPoints});
+      ax.series.push_back(
+          {"solve", solve_plot_[m].t_s, solve_plot_[m].values[q], plot::Style::kPoints});
       if (!track_plot_[m].t_s.empty())
-        ax.series.push_back({"EKF", track_plot_[m].t_s, track_plot_[m].values[q],
-                             plot::Style::kLine});
+        ax.series.push_back(
+            {"EKF", track_plot_[m].t_s, track_plot_[m].values[q], plot::Style::kLine});
       fig.panels.push_back(std::move(ax));
     }
     plot::SavePng(fig, (dir / ("module" + std::to_string(m) + ".png")).string());
@@ -270,8 +271,8 @@ void EstimatorNode::WritePlots() const {
       plot::Axes ax;
       ax.xlabel = "time (s)";
       ax.ylabel = names[q];
-      ax.series.push_back({"estimate", station_plot_.t_s, station_plot_.values[q],
-                           plot::Style::kLine});
+      ax.series.push_back(
+          {"estimate", station_plot_.t_s, station_plot_.values[q], plot::Style::kLine});
       fig.panels.push_back(std::move(ax));
     }
     plot::SavePng(fig, (dir / "displacement_last_station.png").string());

@@ -57,7 +57,7 @@ class EstimatorNode : public runtime::Node {
   std::unique_ptr<CsvWriter> poses_csv_, tracks_csv_, chain_csv_, displacement_csv_;
   int64_t first_utime_ = -1;
   std::vector<PlotSeries> solve_plot_, track_plot_;  // per module: x, y, psi
-  PlotSeries station_plot_;                           // last station: dx dy dz (mm)
+  PlotSeries station_plot_;                          // last station: dx dy dz (mm)
 };
 
 }  // namespace civnav::apps

@@ -16,8 +16,7 @@ int main(int argc, char** argv) {
        {"chain", "CIVNAV_CHAIN", "out: chain_t, stations relative to station 0"}},
       true};
   return civnav::runtime::Main(
-      argc, argv, spec,
-      [](const civnav::Config& config, const civnav::runtime::Options& options) {
+      argc, argv, spec, [](const civnav::Config& config, const civnav::runtime::Options& options) {
         return std::make_unique<civnav::apps::EstimatorNode>(
             civnav::displacement::LoadEstimatorSettings(config), options);
       });

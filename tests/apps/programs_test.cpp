@@ -23,7 +23,8 @@ namespace fs = std::filesystem;
 
 struct Dir {
   explicit Dir(const std::string& name)
-      : path(fs::temp_directory_path() / ("civnav_apps_" + name + "_" + std::to_string(::getpid()))) {
+      : path(fs::temp_directory_path() /
+             ("civnav_apps_" + name + "_" + std::to_string(::getpid()))) {
     fs::remove_all(path);
     fs::create_directories(path);
   }
@@ -34,7 +35,8 @@ struct Dir {
 
 // Runs a shell command; returns its exit status and stdout+stderr.
 int RunCmd(const std::string& cmd, std::string* output = nullptr) {
-  const std::string capture = fs::temp_directory_path() / ("civnav_cmd_" + std::to_string(::getpid()));
+  const std::string capture =
+      fs::temp_directory_path() / ("civnav_cmd_" + std::to_string(::getpid()));
   const int rc = std::system((cmd + " > " + capture + " 2>&1").c_str());
   std::ifstream in(capture);
   std::stringstream s;
@@ -69,7 +71,8 @@ std::map<std::string, double> ReadSummary(const std::string& path) {
   civnav::CsvReader r(path);
   std::map<std::string, double> rmse;
   std::vector<std::string> f;
-  while (r.Next(&f)) rmse[f[r.Column("estimate")] + "." + f[r.Column("parameter")]] = std::stod(f[r.Column("rmse")]);
+  while (r.Next(&f))
+    rmse[f[r.Column("estimate")] + "." + f[r.Column("parameter")]] = std::stod(f[r.Column("rmse")]);
   return rmse;
 }
 
@@ -78,17 +81,27 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
   WriteScenario(d, true);
   std::string out;
   ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
-                    (d / "sim.lcmlog") + "?mode=w'", &out), 0) << out;
+                       (d / "sim.lcmlog") + "?mode=w'",
+                   &out),
+            0)
+      << out;
   ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
-                    (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
-                    "?mode=w' --results " + (d / "res"), &out), 0) << out;
+                       (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
+                       "?mode=w' --results " + (d / "res"),
+                   &out),
+            0)
+      << out;
   // 201 epochs x 3 modules, each split into two messages; 603 solves + 603 EKF + 201 chains out.
-  EXPECT_NE(out.find("displacement-estimator: in 1206, out 1407, rejected 0"), std::string::npos) << out;
+  EXPECT_NE(out.find("displacement-estimator: in 1206, out 1407, rejected 0"), std::string::npos)
+      << out;
   ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
-                    (d / "est.lcmlog") + " --results " + (d / "eval"), &out), 0) << out;
-  for (const char* f : {"res/poses.csv", "res/tracks.csv", "res/chain.csv", "res/displacement.csv",
-                        "res/module0.png", "eval/report.md", "eval/errors_module0.png",
-                        "eval/chain_sigma.png"}) {
+                       (d / "est.lcmlog") + " --results " + (d / "eval"),
+                   &out),
+            0)
+      << out;
+  for (const char* f :
+       {"res/poses.csv", "res/tracks.csv", "res/chain.csv", "res/displacement.csv",
+        "res/module0.png", "eval/report.md", "eval/errors_module0.png", "eval/chain_sigma.png"}) {
     EXPECT_TRUE(fs::exists(d / f)) << f;
   }
   const auto rmse = ReadSummary(d / "eval/summary.csv");
@@ -122,7 +135,10 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
   WriteScenario(d, false);
   std::string out;
   ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
-                    (d / "sim.lcmlog") + "?mode=w'", &out), 0) << out;
+                       (d / "sim.lcmlog") + "?mode=w'",
+                   &out),
+            0)
+      << out;
   // Copy the log, spoiling one spots message in three ways every 50.
   int spoiled_corrupt = 0, spoiled_truncated = 0, spoiled_nan = 0, good = 0;
   {
@@ -130,7 +146,8 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
     lcm::LogFile outlog(d / "bad.lcmlog", "w");
     int n = 0;
     while (const lcm::LogEvent* ev = in.readNextEvent()) {
-      std::vector<uint8_t> b(static_cast<uint8_t*>(ev->data), static_cast<uint8_t*>(ev->data) + ev->datalen);
+      std::vector<uint8_t> b(static_cast<uint8_t*>(ev->data),
+                             static_cast<uint8_t*>(ev->data) + ev->datalen);
       if (ev->channel == "CIVNAV_SPOTS") {
         ++n;
         if (n % 50 == 1) {
@@ -158,9 +175,12 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
       Append(&outlog, ev->channel, b);  // the original always follows: nothing is lost
     }
   }
-  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
-                    (d / "bad.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
-                    "?mode=w'", &out), 0) << out;
+  ASSERT_EQ(
+      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
+                 (d / "bad.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") + "?mode=w'",
+             &out),
+      0)
+      << out;
   const int spoiled = spoiled_corrupt + spoiled_truncated + spoiled_nan;
   const int total = good + 2 * spoiled;  // every original, plus its spoiled copy
   std::ostringstream expect;
@@ -168,7 +188,8 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
   EXPECT_NE(out.find(expect.str()), std::string::npos) << out;
   EXPECT_NE(out.find("nan " + std::to_string(spoiled_nan)), std::string::npos) << out;
   EXPECT_NE(out.find("undecodable " + std::to_string(spoiled_corrupt + spoiled_truncated)),
-            std::string::npos) << out;
+            std::string::npos)
+      << out;
   // Every original frame was still solved and nothing published carries a NaN.
   lcm::LogFile est(d / "est.lcmlog", "r");
   int solves = 0;
@@ -190,13 +211,16 @@ TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
   std::stringstream s;
   s << in.rdbuf();
   const std::string text = s.str();
-  struct Case { std::string from, to, expect; };
+  struct Case {
+    std::string from, to, expect;
+  };
   const std::vector<Case> cases = {
       {"max_iterations = 20", "max_iteration = 20", "[solver] max_iteration: unknown key"},
       {"rcond = 1e-9", "rcond = 1e-9x", "[solver] rcond:"},
       {"nominal_distance_m = 100", "nominal_distance_m = -5", "[geometry] nominal_distance_m:"},
       {"direction = 0 0 1            ;", "direction = 0 0 -1 ;", "[laser_a0] direction:"},
-      {"origin_m = 0 0.9 0\ndirection = 0 0 1", "origin_m = 0 0.9\ndirection = 0 0 1", "[laser_a1] origin_m:"},
+      {"origin_m = 0 0.9 0\ndirection = 0 0 1", "origin_m = 0 0.9\ndirection = 0 0 1",
+       "[laser_a1] origin_m:"},
       {"window_s = 0.02", "window_s = 0.02\nwindow_s = 0.03", "[pairing] window_s: repeated key"},
   };
   for (const auto& c : cases) {
@@ -206,8 +230,11 @@ TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
     t.replace(pos, c.from.size(), c.to);
     WriteFile(d / "c.ini", t);
     EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "c.ini") +
-                      " --in 'file:///nonexistent?speed=0' --out 'file://" + (d / "o.lcmlog") + "?mode=w'",
-                  &out), 2) << c.to;
+                         " --in 'file:///nonexistent?speed=0' --out 'file://" + (d / "o.lcmlog") +
+                         "?mode=w'",
+                     &out),
+              2)
+        << c.to;
     EXPECT_NE(out.find(d / "c.ini"), std::string::npos) << out;
     EXPECT_NE(out.find(c.expect), std::string::npos) << c.expect << " in: " << out;
     EXPECT_FALSE(fs::exists(d / "o.lcmlog")) << "LCM started before the config was validated";
@@ -224,12 +251,16 @@ TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
             "1000,0,A,1,0.1,-0.12\n"
             "1000,0,B,0,-0.1,-0.02\n"
             "1000,0,B,1,-0.1,-0.12\n"
-            "900,0,A,0,0.1,-0.02\n"          // goes backwards: restamped
-            "1100,0,C,0,0.1,-0.02\n"         // line 7: bad screen
-            "1200,0,A,0,abc,-0.02\n"         // line 8: bad number
+            "900,0,A,0,0.1,-0.02\n"   // goes backwards: restamped
+            "1100,0,C,0,0.1,-0.02\n"  // line 7: bad screen
+            "1200,0,A,0,abc,-0.02\n"  // line 8: bad number
             "1300,1,B,0,-0.1,-0.02\n");
   std::string out;
-  ASSERT_EQ(RunCmd(std::string(IMPORT_EXE) + " spots " + (d / "spots.csv") + " --out " + (d / "s.lcmlog"), &out), 0) << out;
+  ASSERT_EQ(
+      RunCmd(std::string(IMPORT_EXE) + " spots " + (d / "spots.csv") + " --out " + (d / "s.lcmlog"),
+             &out),
+      0)
+      << out;
   EXPECT_NE(out.find("spots.csv:7: screen 'C'"), std::string::npos) << out;
   EXPECT_NE(out.find("spots.csv:8: u_m 'abc'"), std::string::npos) << out;
   EXPECT_NE(out.find("rows 8, messages 3, skipped 2, restamped 1"), std::string::npos) << out;
@@ -261,10 +292,11 @@ TEST(Programs, LiveUdpMulticastInsidePrivateNamespace) {
     GTEST_SKIP() << "network namespaces unavailable here (unshare -n or ip failed): " << out;
   }
   Dir d("udpm");
-  WriteFile(d / "spots.csv",
-            "utime,module,screen,laser,u_m,v_m\n"
-            "1000,0,A,0,0.1,-0.02\n1000,0,A,1,0.1,-0.12\n1000,0,B,0,-0.1,-0.02\n1000,0,B,1,-0.1,-0.12\n"
-            "2000,0,A,0,0.1,-0.02\n2000,0,A,1,0.1,-0.12\n2000,0,B,0,-0.1,-0.02\n2000,0,B,1,-0.1,-0.12\n");
+  WriteFile(
+      d / "spots.csv",
+      "utime,module,screen,laser,u_m,v_m\n"
+      "1000,0,A,0,0.1,-0.02\n1000,0,A,1,0.1,-0.12\n1000,0,B,0,-0.1,-0.02\n1000,0,B,1,-0.1,-0.12\n"
+      "2000,0,A,0,0.1,-0.02\n2000,0,A,1,0.1,-0.12\n2000,0,B,0,-0.1,-0.02\n2000,0,B,1,-0.1,-0.12\n");
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   const std::string script =
       "set -e; ip link set lo up multicast on; ip route add 224.0.0.0/4 dev lo; " +

@@ -66,8 +66,9 @@ TEST(ConfigIo, ImpossibleGeometryNamesSectionAndKey) {
   EXPECT_NE(ErrorOf(Replace(t, "method = gauss-newton", "method = newton"))
                 .find("t.ini: [solver] method:"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(t + "\n[chain]\nmount_1 = 0 0 0 0 0 0\n").find("t.ini: [chain] mount_1: unknown key"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(t + "\n[chain]\nmount_1 = 0 0 0 0 0 0\n").find("t.ini: [chain] mount_1: unknown key"),
+      std::string::npos);
   EXPECT_NE(ErrorOf(t + "\n[laser_a5]\norigin_m = 0 0 0\ndirection = 0 0 1\n").find("laser_a5"),
             std::string::npos);
 }

@@ -15,8 +15,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("civnav_runtime_" + name + "_" +
-                                                   std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("civnav_runtime_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -73,8 +73,8 @@ class EchoNode : public Node {
   void Finish(Context& ctx) override { g_counters = ctx.counters(); }
 };
 
-const ProgramSpec kSpec{"echo", "test echo",
-                        {{"spots", "SPOTS", "in"}, {"out", "OUT", "out"}}, true};
+const ProgramSpec kSpec{
+    "echo", "test echo", {{"spots", "SPOTS", "in"}, {"out", "OUT", "out"}}, true};
 
 int RunMain(const std::vector<std::string>& args) {
   std::vector<char*> argv;
@@ -105,14 +105,13 @@ TEST(Program, ProcessesBadLogToTheEndCountingRejections) {
     Append(&log, "SPOTS", Encode(Spots(2999, "a")), 6);  // goes backwards for source a
     Append(&log, "SPOTS", Encode(Spots(100, "b")), 7);   // other source: its own clock
     Append(&log, "SPOTS", Encode(Spots(4000, "a")), 8);
-    Append(&log, "OTHER", Encode(Spots(1, "a")), 9);     // not subscribed
+    Append(&log, "OTHER", Encode(Spots(1, "a")), 9);  // not subscribed
   }
   WriteFile(dir / "c.ini", "[channels]\nout = OUT2\n");
   g_seen.clear();
-  const int rc = RunMain({"--config", (dir / "c.ini").string(), "--in",
-                          "file://" + in + "?speed=0", "--out",
-                          "file://" + (dir / "out.lcmlog").string() + "?mode=w", "--results",
-                          (dir / "res" / "sub").string()});
+  const int rc = RunMain({"--config", (dir / "c.ini").string(), "--in", "file://" + in + "?speed=0",
+                          "--out", "file://" + (dir / "out.lcmlog").string() + "?mode=w",
+                          "--results", (dir / "res" / "sub").string()});
   EXPECT_EQ(rc, 0);
   EXPECT_EQ(g_seen, (std::vector<int64_t>{1000, 3000, 100, 4000}));
   EXPECT_EQ(g_counters.in, 8u);
@@ -143,12 +142,11 @@ TEST(Program, ConfigurationErrorsStopBeforeLcm) {
   WriteFile(dir / "typo.ini", "[channels]\nspotz = X\n");
   // The output URL would be created if LCM started: it must not be.
   const std::string out = (dir / "never.lcmlog").string();
-  EXPECT_EQ(RunMain({"--config", (dir / "typo.ini").string(), "--out",
-                     "file://" + out + "?mode=w"}),
-            2);
-  EXPECT_EQ(RunMain({"--config", (dir / "missing.ini").string(), "--out",
-                     "file://" + out + "?mode=w"}),
-            2);
+  EXPECT_EQ(
+      RunMain({"--config", (dir / "typo.ini").string(), "--out", "file://" + out + "?mode=w"}), 2);
+  EXPECT_EQ(
+      RunMain({"--config", (dir / "missing.ini").string(), "--out", "file://" + out + "?mode=w"}),
+      2);
   EXPECT_FALSE(fs::exists(out));
   fs::remove_all(dir);
 }

@@ -74,12 +74,18 @@ laser_spots_t ToSpotsMessage(int64_t utime, const std::string& source, int modul
 int8_t ToStatusCode(displacement::SolveStatus status) {
   using S = displacement::SolveStatus;
   switch (status) {
-    case S::kConverged: return displacement_t::STATUS_CONVERGED;
-    case S::kRankDeficient: return displacement_t::STATUS_RANK_DEFICIENT;
-    case S::kMaxIterations: return displacement_t::STATUS_MAX_ITERATIONS;
-    case S::kDiverged: return displacement_t::STATUS_DIVERGED;
-    case S::kTooFewSpots: return displacement_t::STATUS_TOO_FEW_SPOTS;
-    case S::kInvalidInput: return displacement_t::STATUS_INVALID;
+    case S::kConverged:
+      return displacement_t::STATUS_CONVERGED;
+    case S::kRankDeficient:
+      return displacement_t::STATUS_RANK_DEFICIENT;
+    case S::kMaxIterations:
+      return displacement_t::STATUS_MAX_ITERATIONS;
+    case S::kDiverged:
+      return displacement_t::STATUS_DIVERGED;
+    case S::kTooFewSpots:
+      return displacement_t::STATUS_TOO_FEW_SPOTS;
+    case S::kInvalidInput:
+      return displacement_t::STATUS_INVALID;
   }
   return displacement_t::STATUS_INVALID;
 }

@@ -29,7 +29,8 @@ std::vector<Laser> LoadLasers(const Config& c, const std::string& prefix) {
     const std::string section = prefix + std::to_string(i);
     if (!c.HasSection(section)) break;
     if (i >= kMaxLasersPerStation)
-      c.Fail(section, "", "more than " + std::to_string(kMaxLasersPerStation) + " lasers per station");
+      c.Fail(section, "",
+             "more than " + std::to_string(kMaxLasersPerStation) + " lasers per station");
     Laser l;
     l.origin_m = Vec3(c, section, "origin_m");
     l.direction = Direction(c, section);
@@ -93,8 +94,8 @@ EstimatorSettings LoadEstimatorSettings(const Config& c) {
            "0 disables the z prior, which needs a [distance_meter]: z is unobservable otherwise");
   std::string error;
   if (!o.IsValid(&error)) c.Fail("solver", "", error);
-  s.start = Vec6(c.GetDoublesOr("solver", "start",
-                                {0, 0, s.geometry.nominal_distance_m, 0, 0, 0}, 6));
+  s.start =
+      Vec6(c.GetDoublesOr("solver", "start", {0, 0, s.geometry.nominal_distance_m, 0, 0, 0}, 6));
 
   s.pairing_window_s = c.GetDoubleOr("pairing", "window_s", 0.02, Bounds::NonNegative());
 

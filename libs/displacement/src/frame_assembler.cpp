@@ -35,9 +35,10 @@ void FrameAssembler::Add(int module, int64_t utime, const Observation& part,
 
   Pending& p = pending_[module];
   if (p.active) {
-    const bool in_window = utime - p.frame.utime <= window_us_ && p.frame.utime - utime <= window_us_;
-    const bool overlaps = (has_a && p.has_a) || (has_b && p.has_b) ||
-                          (part.range_m && p.frame.observation.range_m);
+    const bool in_window =
+        utime - p.frame.utime <= window_us_ && p.frame.utime - utime <= window_us_;
+    const bool overlaps =
+        (has_a && p.has_a) || (has_b && p.has_b) || (part.range_m && p.frame.observation.range_m);
     if (!in_window || overlaps) Release(&p, ready);
   }
   if (!p.active) {

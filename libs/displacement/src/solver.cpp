@@ -1,6 +1,7 @@
 #include "civnav/displacement/solver.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
 #include <sstream>
@@ -121,20 +122,32 @@ bool Evaluate(const Problem& p, const Vector6& P, bool jacobian, Linearization* 
   return true;
 }
 
-// Singular value decomposition of the whitened Jacobian through a Householder QR of [J r]:
-// J = Q [R; 0], R = U S V^T, and Q^T r.
+// Singular values and right singular vectors of the whitened Jacobian J, by one of two routes:
+//  - well conditioned (lambda_min >= kEigenTrust * lambda_max of H = J^T J, so every singular
+//    value is far above rcond * s_max and known to ~1e-6 relative accuracy): the symmetric
+//    eigendecomposition of H, s = sqrt(lambda). This is the common, fast path.
+//  - otherwise: a Householder QR of [J r] (J = Q [R; 0]) and a Jacobi SVD R = U S V^T, accurate
+//    down to the smallest singular values, so the truncation rule is applied faithfully.
 struct Decomposition {
-  Vector6 s = Vector6::Zero();
+  Vector6 s = Vector6::Zero();  // descending
   Matrix6 U = Matrix6::Identity();
   Matrix6 V = Matrix6::Identity();
-  Vector6 qtr = Vector6::Zero();
+  Vector6 qtr = Vector6::Zero();  // (Q^T r)[0:6], QR route
+  Vector6 g = Vector6::Zero();    // J^T r, eigen route
+  bool from_normal_equations = false;
   double threshold = 0.0;  // rcond * s_max
   int rank = 0;
 
   // Truncated pseudo-inverse step J+ r.
   Vector6 Step() const {
-    Vector6 c = U.transpose() * qtr;
-    for (int i = 0; i < 6; ++i) c[i] = (i < rank) ? c[i] / s[i] : 0.0;
+    Vector6 c;
+    if (from_normal_equations) {
+      c = V.transpose() * g;
+      for (int i = 0; i < 6; ++i) c[i] = (i < rank) ? c[i] / (s[i] * s[i]) : 0.0;
+    } else {
+      c = U.transpose() * qtr;
+      for (int i = 0; i < 6; ++i) c[i] = (i < rank) ? c[i] / s[i] : 0.0;
+    }
     return V * c;
   }
 
@@ -151,7 +164,28 @@ struct Decomposition {
   }
 };
 
+// Smallest lambda_min / lambda_max of J^T J for which its eigendecomposition is used.
+constexpr double kEigenTrust = 1e-10;
+
 void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
+  {
+    Eigen::SelfAdjointEigenSolver<Matrix6> es(lin.H);  // ascending eigenvalues
+    const Vector6& lambda = es.eigenvalues();
+    const double lmax = lambda[5], lmin = lambda[0];
+    if (es.info() == Eigen::Success && lmax > 0.0 &&
+        lmin >= std::max(kEigenTrust, 100.0 * rcond * rcond) * lmax) {
+      for (int i = 0; i < 6; ++i) {
+        d->s[i] = std::sqrt(lambda[5 - i]);
+        d->V.col(i) = es.eigenvectors().col(5 - i);
+      }
+      d->g = lin.g;
+      d->from_normal_equations = true;
+      d->threshold = rcond * d->s[0];
+      d->rank = 6;
+      return;
+    }
+  }
+  d->from_normal_equations = false;
   const int m = lin.rows;
   Eigen::Matrix<double, kMaxRows, 7> A;
   A.topLeftCorner(m, 6) = lin.J.topRows(m);
@@ -179,9 +213,16 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
     for (int j = i; j < 6; ++j) R(i, j) = A(i, j);
   d->qtr.setZero();
   d->qtr.head(kmax) = A.col(6).head(kmax);
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // false positive inside Eigen's JacobiSVD
+#endif
   Eigen::JacobiSVD<Matrix6, Eigen::NoQRPreconditioner> svd(R,
                                                            Eigen::ComputeFullU | Eigen::ComputeFullV);
   d->s = svd.singularValues();
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
   d->U = svd.matrixU();
   d->V = svd.matrixV();
   d->threshold = rcond * d->s[0];

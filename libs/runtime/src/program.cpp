@@ -74,8 +74,8 @@ std::string HelpText(const ProgramSpec& spec) {
   return s.str();
 }
 
-bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* options,
-                  bool* exit_now, std::string* error) {
+bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* options, bool* exit_now,
+                  std::string* error) {
   *exit_now = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -99,11 +99,16 @@ bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* optio
       has_value = true;
     }
     std::string* target = nullptr;
-    if (name == "--config") target = &options->config_path;
-    else if (name == "--in" && spec.reads_input) target = &options->in_url;
-    else if (name == "--out") target = &options->out_url;
-    else if (name == "--results") target = &options->results_dir;
-    else if (name == "--log-level") target = &value;
+    if (name == "--config")
+      target = &options->config_path;
+    else if (name == "--in" && spec.reads_input)
+      target = &options->in_url;
+    else if (name == "--out")
+      target = &options->out_url;
+    else if (name == "--results")
+      target = &options->results_dir;
+    else if (name == "--log-level")
+      target = &value;
     if (target == nullptr) {
       *error = "unknown option '" + arg + "' (see --help)";
       return false;
@@ -222,8 +227,8 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
     return 1;
   }
   lcm::LCM* in_ptr = out.get();
-  if (spec.reads_input && !(options.in_url == options.out_url &&
-                            options.in_url.rfind("file://", 0) != 0)) {
+  if (spec.reads_input &&
+      !(options.in_url == options.out_url && options.in_url.rfind("file://", 0) != 0)) {
     in = std::make_unique<lcm::LCM>(options.in_url);
     if (!in->good()) {
       std::cerr << spec.name << ": cannot open input LCM URL '" << options.in_url << "'\n";

@@ -50,11 +50,18 @@ std::string Validate(const image_t& m) {
   c.Length(m.size, m.data, "data");
   int bpp = 0;
   switch (m.pixel_format) {
-    case image_t::PIXEL_GRAY8: bpp = 1; break;
+    case image_t::PIXEL_GRAY8:
+      bpp = 1;
+      break;
     case image_t::PIXEL_RGB8:
-    case image_t::PIXEL_BGR8: bpp = 3; break;
-    case image_t::PIXEL_GRAY16: bpp = 2; break;
-    default: c.Require(false, "unknown pixel_format " + std::to_string(m.pixel_format));
+    case image_t::PIXEL_BGR8:
+      bpp = 3;
+      break;
+    case image_t::PIXEL_GRAY16:
+      bpp = 2;
+      break;
+    default:
+      c.Require(false, "unknown pixel_format " + std::to_string(m.pixel_format));
   }
   c.Require(m.width > 0 && m.height > 0 && m.width <= 65536 && m.height <= 65536,
             "impossible image size " + std::to_string(m.width) + "x" + std::to_string(m.height));

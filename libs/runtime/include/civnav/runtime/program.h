@@ -83,8 +83,8 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
 
 /// Parses the command line. Returns false with *error set on a usage error; sets *exit_now
 /// (and prints) for --help/--version.
-bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* options,
-                  bool* exit_now, std::string* error);
+bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* options, bool* exit_now,
+                  std::string* error);
 std::string HelpText(const ProgramSpec& spec);
 const char* Version();
 
@@ -99,8 +99,8 @@ class SubscriptionBase {
 /// What a Node sees while it runs.
 class Context {
  public:
-  Context(const ProgramSpec& spec, const Options& options, std::map<std::string, std::string> channels,
-          lcm::LCM* in, lcm::LCM* out);
+  Context(const ProgramSpec& spec, const Options& options,
+          std::map<std::string, std::string> channels, lcm::LCM* in, lcm::LCM* out);
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 

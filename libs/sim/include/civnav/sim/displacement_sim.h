@@ -32,11 +32,11 @@ struct DisplacementScenario {
   double duration_s = 10.0;
   double rate_hz = 10.0;
   int64_t start_utime = 1767225600000000;  // 2026-01-01T00:00:00Z
-  std::vector<ModuleMotion> motion;         // one per module
+  std::vector<ModuleMotion> motion;        // one per module
   Noise noise = Noise::kUniform;
-  double noise_m = 0.001;           // half-width (uniform) or sigma (Gaussian) of spot noise
-  double range_noise_m = 0.001;     // sigma of the distance meter (Gaussian)
-  double drop_probability = 0.0;    // each spot independently missing
+  double noise_m = 0.001;         // half-width (uniform) or sigma (Gaussian) of spot noise
+  double range_noise_m = 0.001;   // sigma of the distance meter (Gaussian)
+  double drop_probability = 0.0;  // each spot independently missing
   uint32_t seed = 1;
   bool IsValid(std::string* error) const;
 };
