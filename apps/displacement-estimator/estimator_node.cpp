@@ -37,6 +37,16 @@ void PoseRow(CsvWriter* w, int64_t utime, int module, const Vector6& p, int iter
   r.End();
 }
 
+plot::Series MakeSeries(const std::string& label, const std::vector<double>& x,
+                        const std::vector<double>& y, plot::Style style) {
+  plot::Series s;
+  s.label = label;
+  s.x = x;
+  s.y = y;
+  s.style = style;
+  return s;
+}
+
 bool Usable(displacement::SolveStatus s) {
   return s == displacement::SolveStatus::kConverged ||
          s == displacement::SolveStatus::kRankDeficient;
@@ -253,11 +263,9 @@ void EstimatorNode::WritePlots() const {
       plot::Axes ax;
       ax.xlabel = "time (s)";
       ax.ylabel = labels[q];
-      ax.series.push_back(
-          {"solve", solve_plot_[m].t_s, solve_plot_[m].values[q], plot::Style::kPoints});
+      ax.series.push_back(MakeSeries("solve", solve_plot_[m].t_s, solve_plot_[m].values[q], plot::Style::kPoints));
       if (!track_plot_[m].t_s.empty())
-        ax.series.push_back(
-            {"EKF", track_plot_[m].t_s, track_plot_[m].values[q], plot::Style::kLine});
+        ax.series.push_back(MakeSeries("EKF", track_plot_[m].t_s, track_plot_[m].values[q], plot::Style::kLine));
       fig.panels.push_back(std::move(ax));
     }
     plot::SavePng(fig, (dir / ("module" + std::to_string(m) + ".png")).string());
@@ -271,8 +279,7 @@ void EstimatorNode::WritePlots() const {
       plot::Axes ax;
       ax.xlabel = "time (s)";
       ax.ylabel = names[q];
-      ax.series.push_back(
-          {"estimate", station_plot_.t_s, station_plot_.values[q], plot::Style::kLine});
+      ax.series.push_back(MakeSeries("estimate", station_plot_.t_s, station_plot_.values[q], plot::Style::kLine));
       fig.panels.push_back(std::move(ax));
     }
     plot::SavePng(fig, (dir / "displacement_last_station.png").string());

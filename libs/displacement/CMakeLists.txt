@@ -4,4 +4,6 @@ civnav_add_library(displacement
     src/solver.cpp
     src/ekf.cpp
     src/chain.cpp
-  PUBLIC_DEPS Eigen3::Eigen)
+    src/config_io.cpp
+    src/frame_assembler.cpp
+  PUBLIC_DEPS Eigen3::Eigen civnav::core)

@@ -77,14 +77,18 @@ TEST(Chain, ComposeJacobiansMatchCentralDifferences) {
       am[i] -= h;
       bp[i] += h;
       bm[i] -= h;
-      const Vector6 na = (ComposePoses(ap, M, pb, nullptr, nullptr) -
-                          ComposePoses(am, M, pb, nullptr, nullptr)) / (2 * h);
-      const Vector6 nb = (ComposePoses(pa, M, bp, nullptr, nullptr) -
-                          ComposePoses(pa, M, bm, nullptr, nullptr)) / (2 * h);
+      const Vector6 na =
+          (ComposePoses(ap, M, pb, nullptr, nullptr) - ComposePoses(am, M, pb, nullptr, nullptr)) /
+          (2 * h);
+      const Vector6 nb =
+          (ComposePoses(pa, M, bp, nullptr, nullptr) - ComposePoses(pa, M, bm, nullptr, nullptr)) /
+          (2 * h);
       const double sa = std::max(1.0, na.cwiseAbs().maxCoeff());
       const double sb = std::max(1.0, nb.cwiseAbs().maxCoeff());
-      EXPECT_LT((Ja.col(i) - na).cwiseAbs().maxCoeff() / sa, 1e-6) << "trial " << trial << " a" << i;
-      EXPECT_LT((Jb.col(i) - nb).cwiseAbs().maxCoeff() / sb, 1e-6) << "trial " << trial << " b" << i;
+      EXPECT_LT((Ja.col(i) - na).cwiseAbs().maxCoeff() / sa, 1e-6)
+          << "trial " << trial << " a" << i;
+      EXPECT_LT((Jb.col(i) - nb).cwiseAbs().maxCoeff() / sb, 1e-6)
+          << "trial " << trial << " b" << i;
     }
   }
 }
@@ -125,8 +129,8 @@ TEST(Chain, TenModuleMonteCarloNeesConsistent) {
       cov[k] = s.covariance;
     }
     const auto chain = ComposeChain(est, cov, mounts);
-    const auto chain_true = ComposeChain(truth, std::vector<Matrix6>(kModules, Matrix6::Zero()),
-                                         mounts);
+    const auto chain_true =
+        ComposeChain(truth, std::vector<Matrix6>(kModules, Matrix6::Zero()), mounts);
     const Vector6 e = chain[kModules].pose - chain_true[kModules].pose;
     nees += e.dot(chain[kModules].covariance.ldlt().solve(e));
     sq += e.cwiseAbs2();

@@ -29,8 +29,8 @@ TEST(MonteCarlo, RmseWithinBoundAndNeesConsistentWithZAtPrior) {
   const SolverOptions o;
   const Solver solver(g, o);
   Matrix6 bound;
-  ASSERT_TRUE(CovarianceAt(g, o, PredictAll(g, PaperTruth(), kSigma), PaperTruth(), &bound,
-                           nullptr, nullptr));
+  ASSERT_TRUE(CovarianceAt(g, o, PredictAll(g, PaperTruth(), kSigma), PaperTruth(), &bound, nullptr,
+                           nullptr));
   const int det[5] = {kX, kY, kTheta, kPhi, kPsi};
   std::mt19937 rng(31337);
   Vector6 sq = Vector6::Zero();
@@ -66,8 +66,8 @@ TEST(MonteCarlo, RmseWithinBoundAndNeesConsistentWithZAtPrior) {
     }
   }
   const double lo = Chi2Quantile(5.0 * n, -1.96), hi = Chi2Quantile(5.0 * n, 1.96);
-  std::printf("NEES (5 dof) mean %.4f, 95%% band of the mean [%.4f, %.4f]\n", nees_sum / n,
-              lo / n, hi / n);
+  std::printf("NEES (5 dof) mean %.4f, 95%% band of the mean [%.4f, %.4f]\n", nees_sum / n, lo / n,
+              hi / n);
   EXPECT_GT(nees_sum, lo);
   EXPECT_LT(nees_sum, hi);
 }

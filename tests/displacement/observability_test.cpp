@@ -12,13 +12,13 @@ namespace {
 
 using testing::PaperTruth;
 
-constexpr double kA = 0.001;                   // +-1 mm uniform noise
-const double kSigma = kA / std::sqrt(3.0);     // its standard deviation
+constexpr double kA = 0.001;                // +-1 mm uniform noise
+const double kSigma = kA / std::sqrt(3.0);  // its standard deviation
 
 Vector6 Sigmas(const ModuleGeometry& g, const SolverOptions& o, int* rank = nullptr) {
   Matrix6 C;
-  EXPECT_TRUE(CovarianceAt(g, o, PredictAll(g, PaperTruth(), kSigma), PaperTruth(), &C, nullptr,
-                           rank));
+  EXPECT_TRUE(
+      CovarianceAt(g, o, PredictAll(g, PaperTruth(), kSigma), PaperTruth(), &C, nullptr, rank));
   EXPECT_TRUE(C.allFinite());
   return C.diagonal().cwiseSqrt();
 }

@@ -4,10 +4,32 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cstdlib>
 #include <iostream>
+#include <new>
 #include <random>
 
 #include "test_util.h"
+
+// Counts heap allocations, to check that Solve() does not allocate in its common path.
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"  // malloc/free pairing is intended
+#endif
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 namespace civnav::displacement {
 namespace {
@@ -72,6 +94,23 @@ TEST_P(SolverMethods, RandomStartsConverge) {
 INSTANTIATE_TEST_SUITE_P(GaussNewtonAndLM, SolverMethods,
                          ::testing::Values(SolverOptions::Method::kGaussNewton,
                                            SolverOptions::Method::kLevenbergMarquardt));
+
+TEST(Solver, SolveDoesNotAllocateInTheCommonPath) {
+  const ModuleGeometry g = ModuleGeometry::Paper();
+  for (auto method :
+       {SolverOptions::Method::kGaussNewton, SolverOptions::Method::kLevenbergMarquardt}) {
+    const Solver solver(g, Options(method));
+    Observation obs = PredictAll(g, PaperTruth(), 0.001);
+    std::mt19937 rng(1);
+    testing::AddUniformNoise(0.001, &rng, &obs);
+    Vector6 est;
+    const long before = g_allocations.load();
+    const SolveSummary s = solver.Solve(obs, PaperStart(), &est);
+    const long after = g_allocations.load();
+    EXPECT_EQ(s.status, SolveStatus::kConverged);
+    EXPECT_EQ(after - before, 0) << "heap allocations in Solve()";
+  }
+}
 
 TEST(Solver, FarStartLevenbergMarquardt) {
   // 1 m / 50 mrad away: LM must still find the truth.

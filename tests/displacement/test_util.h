@@ -8,7 +8,9 @@
 namespace civnav::displacement::testing {
 
 // The paper's simulated truth and start.
-inline Vector6 PaperTruth() { return (Vector6() << 0.1, 1.02, 100, 0.001, 0.002, 0.003).finished(); }
+inline Vector6 PaperTruth() {
+  return (Vector6() << 0.1, 1.02, 100, 0.001, 0.002, 0.003).finished();
+}
 inline Vector6 PaperStart() { return (Vector6() << 0, 0, 100, 0, 0, 0).finished(); }
 
 // Adds uniform noise in [-a, a] to every spot coordinate (and the range).

@@ -16,8 +16,10 @@ inline Eigen::Vector3d Vee(const Eigen::Matrix3d& W) {
 // E maps angle rates (theta, phi, psi) to the body angular velocity of R = Rx Ry Rz:
 // R^T dR = [E d(angles)]x.
 Eigen::Matrix3d AngleRateMap(const Vector6& p) {
-  const Eigen::Matrix3d Ry = Eigen::AngleAxisd(p[kPhi], Eigen::Vector3d::UnitY()).toRotationMatrix();
-  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(p[kPsi], Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d Ry =
+      Eigen::AngleAxisd(p[kPhi], Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d Rz =
+      Eigen::AngleAxisd(p[kPsi], Eigen::Vector3d::UnitZ()).toRotationMatrix();
   Eigen::Matrix3d E;
   E.col(0) = Rz.transpose() * Ry.transpose() * Eigen::Vector3d::UnitX();
   E.col(1) = Rz.transpose() * Eigen::Vector3d::UnitY();

@@ -65,9 +65,8 @@ DisplacementEkf::UpdateSummary DisplacementEkf::Update(const Observation& obs, i
     if (s.laser < 0 || static_cast<size_t>(s.laser) >= n) return out;
     if (!s.uv_m.allFinite() || !std::isfinite(s.sigma_m)) return out;
   }
-  if (obs.range_m &&
-      (!geometry_.distance_meter || !std::isfinite(*obs.range_m) ||
-       !std::isfinite(obs.range_sigma_m)))
+  if (obs.range_m && (!geometry_.distance_meter || !std::isfinite(*obs.range_m) ||
+                      !std::isfinite(obs.range_sigma_m)))
     return out;
   if (obs.spots.size() > static_cast<size_t>(2 * kMaxLasersPerStation)) return out;
   if (!initialized_) {
@@ -91,14 +90,14 @@ DisplacementEkf::UpdateSummary DisplacementEkf::Update(const Observation& obs, i
   Eigen::Matrix<double, kMaxRows, 1> y, rvar;
   int m = 0;
   for (const Spot& s : obs.spots) {
-    const Laser& l = s.screen == Screen::kA ? geometry_.lasers_b[s.laser]
-                                            : geometry_.lasers_a[s.laser];
+    const Laser& l =
+        s.screen == Screen::kA ? geometry_.lasers_b[s.laser] : geometry_.lasers_a[s.laser];
     Eigen::Vector2d uv;
     Eigen::Matrix<double, 2, 6> J;
-    const bool ok = s.screen == Screen::kA
-                        ? internal::BeamOnScreenA(f, l.origin_m, l.direction, &uv, &J)
-                        : internal::BeamOnScreenB(f, l.origin_m, l.direction, &uv, nullptr, &J,
-                                                  nullptr);
+    const bool ok =
+        s.screen == Screen::kA
+            ? internal::BeamOnScreenA(f, l.origin_m, l.direction, &uv, &J)
+            : internal::BeamOnScreenB(f, l.origin_m, l.direction, &uv, nullptr, &J, nullptr);
     if (!ok) {
       ++out.spots_rejected;
       continue;

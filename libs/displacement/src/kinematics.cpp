@@ -12,82 +12,23 @@ void MakePoseFrame(const Vector6& P, PoseFrame* f) {
   const double ct = std::cos(P[kTheta]), st = std::sin(P[kTheta]);
   const double cp = std::cos(P[kPhi]), sp = std::sin(P[kPhi]);
   const double cs = std::cos(P[kPsi]), ss = std::sin(P[kPsi]);
-  Eigen::Matrix3d Rx, Ry, Rz, dRx, dRy, dRz;
-  Rx << 1, 0, 0, 0, ct, -st, 0, st, ct;
-  Ry << cp, 0, sp, 0, 1, 0, -sp, 0, cp;
-  Rz << cs, -ss, 0, ss, cs, 0, 0, 0, 1;
-  dRx << 0, 0, 0, 0, -st, -ct, 0, ct, -st;
-  dRy << -sp, 0, cp, 0, 0, 0, -cp, 0, -sp;
-  dRz << -ss, -cs, 0, cs, -ss, 0, 0, 0, 0;
-  const Eigen::Matrix3d RyRz = Ry * Rz;
-  f->R.noalias() = Rx * RyRz;
-  f->dR[0].noalias() = dRx * RyRz;
-  const Eigen::Matrix3d RxdRy = Rx * dRy;
-  f->dR[1].noalias() = RxdRy * Rz;
-  const Eigen::Matrix3d RxRy = Rx * Ry;
-  f->dR[2].noalias() = RxRy * dRz;
+  Eigen::Matrix3d& R = f->R;
+  R << cp * cs, -cp * ss, sp,                                    //
+      ct * ss + st * sp * cs, ct * cs - st * sp * ss, -st * cp,  //
+      st * ss - ct * sp * cs, st * cs + ct * sp * ss, ct * cp;
+  // dR/dtheta = [e_x]x R.
+  f->dR[0].row(0).setZero();
+  f->dR[0].row(1) = -R.row(2);
+  f->dR[0].row(2) = R.row(1);
+  // dR/dphi = [a]x R with a = Rx e_y = (0, ct, st).
+  f->dR[1].row(0) = -st * R.row(1) + ct * R.row(2);
+  f->dR[1].row(1) = st * R.row(0);
+  f->dR[1].row(2) = -ct * R.row(0);
+  // dR/dpsi = R [e_z]x.
+  f->dR[2].col(0) = R.col(1);
+  f->dR[2].col(1) = -R.col(0);
+  f->dR[2].col(2).setZero();
   f->t = P.head<3>();
-}
-
-namespace {
-
-// A beam o' + s d' in the target screen's frame, with the derivatives Do = do'/dP and
-// Dd = dd'/dP (3x6 each). Intersect it with the plane z = 0.
-inline bool IntersectScreen(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                            const Eigen::Matrix<double, 3, 6>* Do,
-                            const Eigen::Matrix<double, 3, 6>* Dd, Eigen::Vector2d* uv,
-                            double* s_out, Eigen::Matrix<double, 2, 6>* J,
-                            Eigen::Matrix<double, 1, 6>* Js) {
-  if (!(std::abs(d.z()) > kMinIncidence)) return false;
-  const double s = -o.z() / d.z();
-  if (!(s > 0.0)) return false;
-  if (uv) *uv = o.head<2>() + s * d.head<2>();
-  if (s_out) *s_out = s;
-  if (J || Js) {
-    const Eigen::Matrix<double, 1, 6> ds = -(Do->row(2) + s * Dd->row(2)) / d.z();
-    if (J) {
-      J->noalias() = Do->topRows<2>() + s * Dd->topRows<2>();
-      J->noalias() += d.head<2>() * ds;
-    }
-    if (Js) *Js = ds;
-  }
-  return true;
-}
-
-}  // namespace
-
-bool BeamOnScreenB(const PoseFrame& f, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                   Eigen::Vector2d* uv, double* s, Eigen::Matrix<double, 2, 6>* J,
-                   Eigen::Matrix<double, 1, 6>* Js) {
-  // q = R^T (o - t) + s R^T d.
-  const Eigen::Vector3d w = o - f.t;
-  const Eigen::Vector3d ob = f.R.transpose() * w;
-  const Eigen::Vector3d db = f.R.transpose() * d;
-  if (!J && !Js) return IntersectScreen(ob, db, nullptr, nullptr, uv, s, nullptr, nullptr);
-  Eigen::Matrix<double, 3, 6> Do, Dd;
-  Do.leftCols<3>() = -f.R.transpose();
-  Dd.leftCols<3>().setZero();
-  for (int k = 0; k < 3; ++k) {
-    Do.col(3 + k).noalias() = f.dR[k].transpose() * w;
-    Dd.col(3 + k).noalias() = f.dR[k].transpose() * d;
-  }
-  return IntersectScreen(ob, db, &Do, &Dd, uv, s, J, Js);
-}
-
-bool BeamOnScreenA(const PoseFrame& f, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                   Eigen::Vector2d* uv, Eigen::Matrix<double, 2, 6>* J) {
-  // p = R o + t + s R d.
-  const Eigen::Vector3d oa = f.R * o + f.t;
-  const Eigen::Vector3d da = f.R * d;
-  if (!J) return IntersectScreen(oa, da, nullptr, nullptr, uv, nullptr, nullptr, nullptr);
-  Eigen::Matrix<double, 3, 6> Do, Dd;
-  Do.leftCols<3>().setIdentity();
-  Dd.leftCols<3>().setZero();
-  for (int k = 0; k < 3; ++k) {
-    Do.col(3 + k).noalias() = f.dR[k] * o;
-    Dd.col(3 + k).noalias() = f.dR[k] * d;
-  }
-  return IntersectScreen(oa, da, &Do, &Dd, uv, nullptr, J, nullptr);
 }
 
 }  // namespace internal
@@ -216,11 +157,11 @@ bool PredictSpot(const ModuleGeometry& g, const Vector6& P, Screen screen, int l
   const Laser& l = lasers[laser];
   Eigen::Vector2d tmp_uv;
   Eigen::Matrix<double, 2, 6> tmp_J;
-  const bool ok = screen == Screen::kA
-                      ? internal::BeamOnScreenA(f, l.origin_m, l.direction, &tmp_uv,
-                                                J ? &tmp_J : nullptr)
-                      : internal::BeamOnScreenB(f, l.origin_m, l.direction, &tmp_uv, nullptr,
-                                                J ? &tmp_J : nullptr, nullptr);
+  const bool ok =
+      screen == Screen::kA
+          ? internal::BeamOnScreenA(f, l.origin_m, l.direction, &tmp_uv, J ? &tmp_J : nullptr)
+          : internal::BeamOnScreenB(f, l.origin_m, l.direction, &tmp_uv, nullptr,
+                                    J ? &tmp_J : nullptr, nullptr);
   if (!ok) return false;
   if (uv) *uv = tmp_uv;
   if (J) *J = tmp_J;

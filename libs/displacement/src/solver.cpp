@@ -217,8 +217,8 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // false positive inside Eigen's JacobiSVD
 #endif
-  Eigen::JacobiSVD<Matrix6, Eigen::NoQRPreconditioner> svd(R,
-                                                           Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::JacobiSVD<Matrix6, Eigen::NoQRPreconditioner> svd(
+      R, Eigen::ComputeFullU | Eigen::ComputeFullV);
   d->s = svd.singularValues();
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
@@ -229,6 +229,37 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
   d->rank = 0;
   for (int i = 0; i < 6; ++i)
     if (d->s[i] > 0.0 && d->s[i] >= d->threshold) ++d->rank;
+}
+
+// Cholesky (LDL^T, no pivoting) solve of the 6x6 normal equations A x = b. False when a pivot is
+// below kMinScaledPivot times its diagonal entry: a pivot of the column-scaled matrix
+// D^-1 A D^-1 (unit diagonal) is d_i / A_ii, so this is a scale-free test of near-singularity.
+inline bool SolveNormalEquations(const Matrix6& A, const Vector6& b, Vector6* x) {
+  double L[6][6];
+  double d[6];
+  for (int j = 0; j < 6; ++j) {
+    double dj = A(j, j);
+    for (int k = 0; k < j; ++k) dj -= L[j][k] * L[j][k] * d[k];
+    if (!(dj >= kMinScaledPivot * A(j, j)) || !(dj > 0.0)) return false;
+    d[j] = dj;
+    for (int i = j + 1; i < 6; ++i) {
+      double v = A(i, j);
+      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k] * d[k];
+      L[i][j] = v / dj;
+    }
+  }
+  double y[6];
+  for (int i = 0; i < 6; ++i) {
+    double v = b[i];
+    for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
+    y[i] = v;
+  }
+  for (int i = 5; i >= 0; --i) {
+    double v = y[i] / d[i];
+    for (int k = i + 1; k < 6; ++k) v -= L[k][i] * (*x)[k];
+    (*x)[i] = v;
+  }
+  return true;
 }
 
 inline Vector6 ColumnNorms(const Matrix6& H) { return H.diagonal().cwiseMax(0.0).cwiseSqrt(); }
@@ -295,8 +326,7 @@ SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const 
     p->has_range = true;
     p->meter = &*g.distance_meter;
     p->range = *obs.range_m;
-    p->range_inv_sigma =
-        1.0 / (obs.range_sigma_m > 0.0 ? obs.range_sigma_m : o.default_sigma_m);
+    p->range_inv_sigma = 1.0 / (obs.range_sigma_m > 0.0 ? obs.range_sigma_m : o.default_sigma_m);
   }
   p->has_prior = o.z_prior_sigma_m > 0.0;
   p->prior_z = g.nominal_distance_m;
@@ -310,42 +340,31 @@ SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const 
 
 // Iterates from *P, where *lin has been evaluated (with the Jacobian). On return *lin is the
 // linearisation at *P and *dec its decomposition (unless kDiverged).
-SolveStatus Iterate(const Problem& prob, const SolverOptions& o, Vector6* P, Linearization* lin,
-                    Linearization* trial, Decomposition* dec, int* iterations,
-                    const char** message) {
+SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
+                        Linearization** current, Linearization** spare, Decomposition* dec,
+                        int* iterations, const char** message) {
+  Linearization* lin = *current;
+  Linearization* trial = *spare;
   const bool lm = o.method == SolverOptions::Method::kLevenbergMarquardt;
   double lambda = o.lm_initial_lambda;
   for (int k = 0; k < o.max_iterations;) {
     const Vector6 dc = ColumnNorms(lin->H);
-    Vector6 dinv;
-    for (int i = 0; i < 6; ++i) dinv[i] = dc[i] > 0.0 ? 1.0 / dc[i] : 1.0;
-    Matrix6 Hs = dinv.asDiagonal() * lin->H * dinv.asDiagonal();
-    const Vector6 gs = dinv.cwiseProduct(lin->g);
     Vector6 step;
     bool decomposed = false;
+    bool solved;
     if (lm) {
-      Hs.diagonal().array() += lambda;
-      Eigen::LLT<Matrix6> llt(Hs);
-      step = dinv.cwiseProduct(llt.solve(gs));
-      if (llt.info() != Eigen::Success || !step.allFinite()) {
-        *message = "LM: damped normal equations not positive definite";
-        return SolveStatus::kDiverged;
-      }
+      // Marquardt: damp each parameter in proportion to its diagonal (scale-free); a parameter
+      // the rows do not touch gets a unit diagonal and a zero step.
+      Matrix6 A = lin->H;
+      for (int i = 0; i < 6; ++i) A(i, i) = A(i, i) > 0.0 ? A(i, i) * (1.0 + lambda) : 1.0;
+      solved = SolveNormalEquations(A, lin->g, &step);
     } else {
-      Eigen::LLT<Matrix6> llt(Hs);
-      bool fast = llt.info() == Eigen::Success;
-      if (fast) {
-        const auto L = llt.matrixLLT();
-        for (int i = 0; i < 6; ++i)
-          if (!(L(i, i) * L(i, i) >= kMinScaledPivot)) fast = false;
-      }
-      if (fast) {
-        step = dinv.cwiseProduct(llt.solve(gs));
-      } else {
-        Decompose(*lin, o.rcond, dec);
-        decomposed = true;
-        step = dec->Step();
-      }
+      solved = SolveNormalEquations(lin->H, lin->g, &step);
+    }
+    if (!solved || !step.allFinite()) {
+      Decompose(*lin, o.rcond, dec);
+      decomposed = true;
+      step = dec->Step();
     }
     ++k;
     ++*iterations;
@@ -366,7 +385,9 @@ SolveStatus Iterate(const Problem& prob, const SolverOptions& o, Vector6* P, Lin
       continue;
     }
     if (Evaluate(prob, next, true, trial) && trial->cost <= lin->cost) {
-      std::swap(*lin, *trial);
+      std::swap(lin, trial);
+      *current = lin;
+      *spare = trial;
       *P = next;
       lambda = std::max(lambda * 0.1, 1e-15);
     } else {
@@ -381,6 +402,16 @@ SolveStatus Iterate(const Problem& prob, const SolverOptions& o, Vector6* P, Lin
   Decompose(*lin, o.rcond, dec);
   *message = "max_iterations reached";
   return SolveStatus::kMaxIterations;
+}
+
+SolveStatus Iterate(const Problem& prob, const SolverOptions& o, Vector6* P, Linearization* lin,
+                    Linearization* trial, Decomposition* dec, int* iterations,
+                    const char** message) {
+  Linearization* current = lin;
+  Linearization* spare = trial;
+  const SolveStatus status = IterateImpl(prob, o, P, &current, &spare, dec, iterations, message);
+  if (current != lin) *lin = *current;  // LM accepted into the spare buffer
+  return status;
 }
 
 bool AllFinite(const Vector6& v) { return v.allFinite(); }
@@ -406,8 +437,7 @@ bool SolverOptions::IsValid(std::string* error) const {
     m << "SolverOptions::gate_chi2 = " << gate_chi2
       << ", must be finite (> 0 enables the gate, <= 0 disables it)";
   } else if (!std::isfinite(lm_initial_lambda) || lm_initial_lambda <= 0.0) {
-    m << "SolverOptions::lm_initial_lambda = " << lm_initial_lambda
-      << ", must be finite and > 0";
+    m << "SolverOptions::lm_initial_lambda = " << lm_initial_lambda << ", must be finite and > 0";
   } else {
     return true;
   }
@@ -458,8 +488,7 @@ Solver::Solver(ModuleGeometry geometry, SolverOptions options)
   }
 }
 
-SolveSummary Solver::Solve(const Observation& obs, const Vector6& start,
-                           Vector6* estimate) const {
+SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6* estimate) const {
   if (!estimate) throw std::invalid_argument("displacement::Solver::Solve: estimate is null");
   SolveSummary summary;
   *estimate = start;
@@ -483,8 +512,7 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start,
   summary.initial_cost = lin.cost;
   SolveStatus status;
   while (true) {
-    status = Iterate(prob, options_, &P, &lin, &trial, &dec, &summary.iterations,
-                     &summary.message);
+    status = Iterate(prob, options_, &P, &lin, &trial, &dec, &summary.iterations, &summary.message);
     if (status == SolveStatus::kDiverged) {
       summary.status = status;
       return summary;

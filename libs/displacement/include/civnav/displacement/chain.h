@@ -27,7 +27,7 @@ std::vector<StationPose> ComposeChain(const std::vector<Vector6>& module_poses,
 
 // c = fromTransform(toTransform(a) * M * toTransform(b)) and its Jacobians dc/da, dc/db
 // (either may be null). Valid away from phi = +-pi/2.
-Vector6 ComposePoses(const Vector6& a, const Eigen::Isometry3d& M, const Vector6& b,
-                     Matrix6* J_a, Matrix6* J_b);
+Vector6 ComposePoses(const Vector6& a, const Eigen::Isometry3d& M, const Vector6& b, Matrix6* J_a,
+                     Matrix6* J_b);
 
 }  // namespace civnav::displacement

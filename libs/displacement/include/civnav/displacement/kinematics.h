@@ -46,7 +46,8 @@ enum Param { kX = 0, kY, kZ, kTheta, kPhi, kPsi };
 
 // A_T_B = T(x,y,z) Rx(theta) Ry(phi) Rz(psi).
 Eigen::Isometry3d toTransform(const Vector6& p);
-// Inverse of toTransform, with theta and phi in (-pi/2, pi/2] and psi in (-pi, pi].
+// Inverse of toTransform: theta, psi in (-pi, pi], phi in [-pi/2, pi/2];
+// fromTransform(toTransform(p)) == p for |theta|, |psi| < pi and |phi| < pi/2.
 Vector6 fromTransform(const Eigen::Isometry3d& T);
 
 // A point laser: origin (metres) and unit direction in its station's frame.
@@ -63,8 +64,8 @@ struct DistanceMeter {
 
 // The rigid geometry of one module.
 struct ModuleGeometry {
-  std::vector<Laser> lasers_a;  // on station A, hit screen B
-  std::vector<Laser> lasers_b;  // on station B, hit screen A
+  std::vector<Laser> lasers_a;                  // on station A, hit screen B
+  std::vector<Laser> lasers_b;                  // on station B, hit screen A
   std::optional<DistanceMeter> distance_meter;  // on station A
   double nominal_distance_m = 100.0;
 

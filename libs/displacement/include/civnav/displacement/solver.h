@@ -10,13 +10,19 @@
 // Every row is whitened by its sigma (residual = (measured - predicted) / sigma). The order of
 // Observation::spots does not matter; SolveSummary::rejected_spot_indices index into it.
 //
-// Truncation rule. At each step, singular values of the whitened Jacobian below
-// rcond * s_max are dropped from the step (a truncated pseudo-inverse); in the covariance they are
-// clamped up to rcond * s_max, so that undetermined directions get a huge but finite variance
-// (never Inf or NaN). rank = the number of singular values kept; a converged solve with rank < 6
-// reports kRankDeficient and still solves the directions the measurements determine (e.g. only
-// screen B seen: x, y, psi and the prior's z; theta, phi stay at the start).
-//
+// Truncation rule. Singular values of the whitened Jacobian J below rcond * s_max are dropped
+// from the step (a truncated pseudo-inverse) and, in the covariance, clamped up to rcond * s_max,
+// so that undetermined directions get a huge but finite variance (never Inf or NaN). rank = the
+// number of singular values kept; a converged solve with rank < 6 reports kRankDeficient and still
+// solves the directions the measurements determine (e.g. only screen B seen: x, y, psi and the
+// prior's z; theta, phi stay at the start).
+// How it is computed. A Gauss-Newton step is solved by Cholesky (LDL^T) of the 6x6 normal
+// equations while every pivot of the column-scaled normal matrix is >= 1e-10 (a scale-free test of
+// good conditioning); otherwise by the truncated SVD of J (Householder QR of [J r], then a Jacobi
+// SVD of R). At the solution, singular values and covariance come from the symmetric
+// eigendecomposition of J^T J when its eigenvalue ratio is >= max(1e-10, 100 rcond^2), where it is
+// accurate and rank = 6 by the rule; otherwise from the QR + SVD route, which resolves singular
+// values down to rcond * s_max.
 // Covariance = (J^T J)^-1 of the whitened system at the solution (with the clamping above),
 // ordered x y z theta phi psi. With parallel beams and no distance meter, z's variance is the
 // prior's and theta, phi are determined only given z (see kinematics.h).
@@ -42,11 +48,11 @@ struct SolverOptions {
   // column norms (a relative test, like Ceres' parameter_tolerance). The converged step is not
   // applied.
   double step_tolerance = 1e-12;
-  double rcond = 1e-9;           // truncation of small singular values (rule above)
-  double z_prior_sigma_m = 0.05;  // prior z = nominal_distance_m; <= 0 disables it (allowed only
-                                  // with a distance meter or non-parallel beams)
-  double default_sigma_m = 0.001;  // spot sigma when Spot::sigma_m <= 0
-  double gate_chi2 = 13.8155;      // per-spot (2 dof) chi-square gate, 99.9%; <= 0 disables
+  double rcond = 1e-9;              // truncation of small singular values (rule above)
+  double z_prior_sigma_m = 0.05;    // prior z = nominal_distance_m; <= 0 disables it (allowed only
+                                    // with a distance meter or non-parallel beams)
+  double default_sigma_m = 0.001;   // spot sigma when Spot::sigma_m <= 0
+  double gate_chi2 = 13.8155;       // per-spot (2 dof) chi-square gate, 99.9%; <= 0 disables
   double lm_initial_lambda = 1e-3;  // LM damping, relative to the (unit) scaled diagonal
 
   // False with a message naming the option, its value and the violated constraint.
@@ -69,11 +75,11 @@ constexpr double kUnknownVariance = 1e12;
 
 struct SolveSummary {
   SolveStatus status = SolveStatus::kInvalidInput;
-  const char* message = "";  // why it stopped (a static string)
-  int iterations = 0;        // steps computed, over all reruns
-  double initial_cost = 0.0;  // 0.5 |whitened residual|^2 at the start, all spots
-  double final_cost = 0.0;    // at the estimate, spots used
-  double residual_rms = 0.0;  // RMS of the used spots' coordinate residuals, metres
+  const char* message = "";                   // why it stopped (a static string)
+  int iterations = 0;                         // steps computed, over all reruns
+  double initial_cost = 0.0;                  // 0.5 |whitened residual|^2 at the start, all spots
+  double final_cost = 0.0;                    // at the estimate, spots used
+  double residual_rms = 0.0;                  // RMS of the used spots' coordinate residuals, metres
   Vector6 singular_values = Vector6::Zero();  // of the whitened Jacobian, descending
   int rank = 0;
   Matrix6 covariance = Matrix6::Identity() * kUnknownVariance;  // x y z theta phi psi
