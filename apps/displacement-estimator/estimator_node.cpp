@@ -84,6 +84,10 @@ EstimatorNode::EstimatorNode(displacement::EstimatorSettings settings,
     for (const char* n : kPoseNames) chain_header.emplace_back(n);
     for (const char* n : kPoseNames) chain_header.push_back(std::string("s") + n);
     chain_csv_ = std::make_unique<CsvWriter>((dir / "chain.csv").string(), chain_header);
+    std::vector<std::string> conv_header = {"utime", "module", "iteration"};
+    for (const char* n : kPoseNames) conv_header.emplace_back(n);
+    convergence_csv_ =
+        std::make_unique<CsvWriter>((dir / "convergence.csv").string(), conv_header);
     displacement_csv_ = std::make_unique<CsvWriter>(
         (dir / "displacement.csv").string(),
         std::vector<std::string>{"utc", "utime", "station", "dx_mm", "dy_mm", "dz_mm",
@@ -120,7 +124,21 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   const double t_s = static_cast<double>(frame.utime - first_utime_) * 1e-6;
 
   Vector6 estimate;
-  const displacement::SolveSummary sum = solver_.Solve(frame.observation, m.start, &estimate);
+  // The first solve of each module starts from the configured start: its iterates are the
+  // paper's Figure 6 (convergence.csv, convergence.png).
+  const bool trace = convergence_csv_ && !m.traced;
+  const displacement::SolveSummary sum =
+      solver_.Solve(frame.observation, m.start, &estimate, trace ? &trace_ : nullptr);
+  if (trace) {
+    m.traced = true;
+    for (size_t k = 0; k < trace_.size(); ++k) {
+      auto r = convergence_csv_->Begin();
+      r.Int(frame.utime).Int(frame.module).Int(static_cast<int64_t>(k));
+      for (int i = 0; i < 6; ++i) r.Real(trace_[k][i]);
+      r.End();
+    }
+    if (frame.module == 0) first_trace_ = trace_;
+  }
   for (int idx : sum.rejected_spot_indices) {
     const auto& spot = frame.observation.spots[idx];
     ctx.Reject("gated_spot", "module " + std::to_string(frame.module) + " utime " +
@@ -248,6 +266,7 @@ void EstimatorNode::Finish(runtime::Context& ctx) {
   if (tracks_csv_) tracks_csv_->Flush();
   if (chain_csv_) chain_csv_->Flush();
   if (displacement_csv_) displacement_csv_->Flush();
+  if (convergence_csv_) convergence_csv_->Flush();
   if (!options_.results_dir.empty()) WritePlots();
 }
 
@@ -269,6 +288,25 @@ void EstimatorNode::WritePlots() const {
       fig.panels.push_back(std::move(ax));
     }
     plot::SavePng(fig, (dir / ("module" + std::to_string(m) + ".png")).string());
+  }
+  if (!first_trace_.empty()) {
+    plot::Figure fig;
+    fig.title = "module 0, first frame: iterates from the configured start";
+    fig.columns = 2;
+    const char* names[6] = {"x (m)", "y (m)", "z (m)", "theta (rad)", "phi (rad)", "psi (rad)"};
+    for (int q = 0; q < 6; ++q) {
+      plot::Axes ax;
+      ax.xlabel = "iteration";
+      ax.ylabel = names[q];
+      std::vector<double> k, v;
+      for (size_t i = 0; i < first_trace_.size(); ++i) {
+        k.push_back(static_cast<double>(i));
+        v.push_back(first_trace_[i][q]);
+      }
+      ax.series.push_back(MakeSeries("estimate", k, v, plot::Style::kLinePoints));
+      fig.panels.push_back(std::move(ax));
+    }
+    plot::SavePng(fig, (dir / "convergence.png").string());
   }
   if (!station_plot_.t_s.empty()) {
     plot::Figure fig;

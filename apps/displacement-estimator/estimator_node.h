@@ -23,6 +23,7 @@ class EstimatorNode : public runtime::Node {
  private:
   struct ModuleState {
     displacement::Vector6 start;
+    bool traced = false;  // the first solve's iterates go to convergence.csv
     std::unique_ptr<displacement::DisplacementEkf> ekf;
   };
   struct EpochEntry {
@@ -54,7 +55,10 @@ class EstimatorNode : public runtime::Node {
   std::vector<EpochEntry> epoch_;
   std::optional<std::vector<displacement::StationPose>> reference_;
 
-  std::unique_ptr<CsvWriter> poses_csv_, tracks_csv_, chain_csv_, displacement_csv_;
+  std::unique_ptr<CsvWriter> poses_csv_, tracks_csv_, chain_csv_, displacement_csv_,
+      convergence_csv_;
+  std::vector<displacement::Vector6> trace_;
+  std::vector<displacement::Vector6> first_trace_;  // module 0's, for convergence.png
   int64_t first_utime_ = -1;
   std::vector<PlotSeries> solve_plot_, track_plot_;  // per module: x, y, psi
   PlotSeries station_plot_;                          // last station: dx dy dz (mm)

@@ -112,6 +112,26 @@ TEST(Solver, SolveDoesNotAllocateInTheCommonPath) {
   }
 }
 
+// The paper's Figure 6: the iterates from the paper's start reach the truth within 10 iterations,
+// and the trace holds the start, every iterate and, last, the returned estimate.
+TEST(Solver, TraceRecordsEveryIterateFromStartToEstimate) {
+  const ModuleGeometry g = ModuleGeometry::Paper();
+  const Solver solver(g, Options(SolverOptions::Method::kGaussNewton));
+  const Observation obs = PredictAll(g, PaperTruth(), 0.001);
+  Vector6 est;
+  std::vector<Vector6> trace;
+  const SolveSummary s = solver.Solve(obs, PaperStart(), &est, &trace);
+  ASSERT_EQ(s.status, SolveStatus::kConverged);
+  ASSERT_GE(trace.size(), 2u);
+  EXPECT_LE(trace.size(), 11u);
+  EXPECT_EQ(trace.front(), PaperStart());
+  EXPECT_EQ(trace.back(), est);
+  EXPECT_LT((trace.back() - PaperTruth()).norm(), 1e-9);
+  // The error in x falls monotonically after the first step.
+  for (size_t k = 2; k < trace.size(); ++k)
+    EXPECT_LE(std::abs(trace[k][kX] - 0.1), std::abs(trace[k - 1][kX] - 0.1) + 1e-15) << k;
+}
+
 TEST(Solver, FarStartLevenbergMarquardt) {
   // 1 m / 50 mrad away: LM must still find the truth.
   const ModuleGeometry g = ModuleGeometry::Paper();

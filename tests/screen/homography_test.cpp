@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Geometry>
+
 #include "civnav/screen/screen.h"
 
 namespace civnav::screen {
@@ -64,7 +66,7 @@ TEST(Homography, RecoversAKnownProjectiveMap) {
   const Eigen::Matrix3d a = h.H() / h.H().norm(), b = truth / truth.norm();
   EXPECT_LT(std::min((a - b).norm(), (a + b).norm()), 1e-10);
   // ...so the same map away from the corners too.
-  for (const Eigen::Vector2d p : {Eigen::Vector2d(10, 20), Eigen::Vector2d(320, 240),
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(10, 20), Eigen::Vector2d(320, 240),
                                   Eigen::Vector2d(600, 470)}) {
     const Eigen::Vector2d expected = (truth * p.homogeneous()).hnormalized();
     EXPECT_LT((h.PixelToScreen(p) - expected).norm(), 1e-12) << p.transpose();
@@ -100,7 +102,7 @@ TEST(Homography, DegenerateCornersThrowSayingWhy) {
 TEST(Homography, JacobianMatchesCentralDifferences) {
   const Homography h = Homography::FromCorners(kPx, kM);
   const double step = 1e-3;  // pixels
-  for (const Eigen::Vector2d px : {Eigen::Vector2d(100.5, 80.25), Eigen::Vector2d(320, 240),
+  for (const Eigen::Vector2d& px : {Eigen::Vector2d(100.5, 80.25), Eigen::Vector2d(320, 240),
                                    Eigen::Vector2d(550.3, 410.9)}) {
     Eigen::Matrix2d numeric;
     for (int k = 0; k < 2; ++k) {

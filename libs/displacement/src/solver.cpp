@@ -342,7 +342,7 @@ SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const 
 // linearisation at *P and *dec its decomposition (unless kDiverged).
 SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
                         Linearization** current, Linearization** spare, Decomposition* dec,
-                        int* iterations, const char** message) {
+                        int* iterations, const char** message, std::vector<Vector6>* trace) {
   Linearization* lin = *current;
   Linearization* trial = *spare;
   const bool lm = o.method == SolverOptions::Method::kLevenbergMarquardt;
@@ -382,6 +382,7 @@ SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
         return SolveStatus::kDiverged;
       }
       *P = next;
+      if (trace) trace->push_back(*P);
       continue;
     }
     if (Evaluate(prob, next, true, trial) && trial->cost <= lin->cost) {
@@ -389,6 +390,7 @@ SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
       *current = lin;
       *spare = trial;
       *P = next;
+      if (trace) trace->push_back(*P);
       lambda = std::max(lambda * 0.1, 1e-15);
     } else {
       lambda *= 10.0;
@@ -406,10 +408,11 @@ SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
 
 SolveStatus Iterate(const Problem& prob, const SolverOptions& o, Vector6* P, Linearization* lin,
                     Linearization* trial, Decomposition* dec, int* iterations,
-                    const char** message) {
+                    const char** message, std::vector<Vector6>* trace) {
   Linearization* current = lin;
   Linearization* spare = trial;
-  const SolveStatus status = IterateImpl(prob, o, P, &current, &spare, dec, iterations, message);
+  const SolveStatus status =
+      IterateImpl(prob, o, P, &current, &spare, dec, iterations, message, trace);
   if (current != lin) *lin = *current;  // LM accepted into the spare buffer
   return status;
 }
@@ -488,10 +491,15 @@ Solver::Solver(ModuleGeometry geometry, SolverOptions options)
   }
 }
 
-SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6* estimate) const {
+SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6* estimate,
+                           std::vector<Vector6>* trace) const {
   if (!estimate) throw std::invalid_argument("displacement::Solver::Solve: estimate is null");
   SolveSummary summary;
   *estimate = start;
+  if (trace) {
+    trace->clear();
+    trace->push_back(start);
+  }
   if (!AllFinite(start)) {
     summary.status = SolveStatus::kInvalidInput;
     summary.message = "non-finite start";
@@ -512,7 +520,8 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
   summary.initial_cost = lin.cost;
   SolveStatus status;
   while (true) {
-    status = Iterate(prob, options_, &P, &lin, &trial, &dec, &summary.iterations, &summary.message);
+    status = Iterate(prob, options_, &P, &lin, &trial, &dec, &summary.iterations, &summary.message,
+                     trace);
     if (status == SolveStatus::kDiverged) {
       summary.status = status;
       return summary;

@@ -15,12 +15,12 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// The intensity used for detection, one float per pixel (row-major, no padding).
+// The intensity used for detection, one unsigned 16-bit value per pixel (no padding).
 cv::Mat Intensity(const ImageView& image) {
-  cv::Mat out(image.height, image.width, CV_32F);
+  cv::Mat out(image.height, image.width, CV_16U);
   for (int r = 0; r < image.height; ++r) {
     const uint8_t* row = image.data + static_cast<size_t>(r) * image.row_stride;
-    float* dst = out.ptr<float>(r);
+    uint16_t* dst = out.ptr<uint16_t>(r);
     switch (image.format) {
       case PixelFormat::kGray8:
         for (int c = 0; c < image.width; ++c) dst[c] = row[c];
@@ -33,7 +33,7 @@ cv::Mat Intensity(const ImageView& image) {
         break;
       case PixelFormat::kGray16:  // little-endian, whatever the host's byte order
         for (int c = 0; c < image.width; ++c) {
-          dst[c] = static_cast<float>(row[2 * c] | (row[2 * c + 1] << 8));
+          dst[c] = static_cast<uint16_t>(row[2 * c] | (row[2 * c + 1] << 8));
         }
         break;
     }
@@ -41,11 +41,38 @@ cv::Mat Intensity(const ImageView& image) {
   return out;
 }
 
-// Median of values (reordered in place); the upper median for an even count.
-float Median(std::vector<float>* values) {
-  auto mid = values->begin() + values->size() / 2;
-  std::nth_element(values->begin(), mid, values->end());
-  return *mid;
+// Background (median), noise (MAD: median of |value - median|) and maximum of an image, from its
+// histogram. The median is the upper one (sorted index count / 2).
+struct Levels {
+  int median = 0, mad = 0, max = 0;
+};
+
+Levels ImageLevels(const cv::Mat& I) {
+  std::vector<uint32_t> hist(65536, 0);
+  Levels out;
+  for (int r = 0; r < I.rows; ++r) {
+    const uint16_t* row = I.ptr<uint16_t>(r);
+    for (int c = 0; c < I.cols; ++c) {
+      ++hist[row[c]];
+      out.max = std::max<int>(out.max, row[c]);
+    }
+  }
+  const uint64_t rank = static_cast<uint64_t>(I.total()) / 2;  // 0-based index sought
+  uint64_t seen = 0;
+  for (int v = 0; v <= out.max; ++v) {
+    seen += hist[v];
+    if (seen > rank) {
+      out.median = v;
+      break;
+    }
+  }
+  seen = hist[out.median];  // values within mad of the median
+  while (seen <= rank) {
+    ++out.mad;
+    if (out.median - out.mad >= 0) seen += hist[out.median - out.mad];
+    if (out.median + out.mad <= 65535) seen += hist[out.median + out.mad];
+  }
+  return out;
 }
 
 void CheckImage(const ImageView& image) {
@@ -107,18 +134,17 @@ std::vector<DetectedSpot> DetectSpots(const ImageView& image, const Homography& 
 
   const cv::Mat I = Intensity(image);
   const int W = image.width, Hh = image.height;
-  std::vector<float> values(I.begin<float>(), I.end<float>());
-  const float max_value = *std::max_element(values.begin(), values.end());
-  const float background = Median(&values);
+  const Levels levels = ImageLevels(I);
+  const double max_value = levels.max, background = levels.median;
   if (!(max_value > background)) return {};
-  for (float& v : values) v = std::abs(v - background);
-  const double noise = std::max(1.4826 * Median(&values), 1.0);
+  const double noise = std::max(1.4826 * levels.mad, 1.0);
   const double level = background + std::max(o.threshold * (max_value - background),
                                              o.min_contrast_sigmas * noise);
   if (!(max_value > level)) return {};
 
+  // Integer intensities: I > level exactly when I > floor(level).
   cv::Mat mask;
-  cv::compare(I, level, mask, cv::CMP_GT);  // 255 where I > level
+  cv::compare(I, cv::Scalar(std::floor(level)), mask, cv::CMP_GT);  // 255 where I > level
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
 
@@ -143,7 +169,7 @@ std::vector<DetectedSpot> DetectSpots(const ImageView& image, const Homography& 
 
     double sum = 0.0, sx = 0.0, sy = 0.0, peak = 0.0;
     for (int r = top - margin; r <= bottom + margin; ++r) {
-      const float* row = I.ptr<float>(r);
+      const uint16_t* row = I.ptr<uint16_t>(r);
       const int* lab = labels.ptr<int>(r);
       for (int c = left - margin; c <= right + margin; ++c) {
         if (lab[c] != label && (lab[c] != 0 || blob_only)) continue;  // another blob's pixel

@@ -100,8 +100,10 @@ class Solver {
 
   // Estimates the pose from `obs` starting at `start`. On kDiverged, kTooFewSpots and
   // kInvalidInput *estimate = start and the covariance is kUnknownVariance * I. Throws
-  // std::invalid_argument if estimate is null.
-  SolveSummary Solve(const Observation& obs, const Vector6& start, Vector6* estimate) const;
+  // std::invalid_argument if estimate is null. With `trace`, it receives the start and every
+  // accepted iterate in order (the paper's Figure 6); without it nothing is allocated.
+  SolveSummary Solve(const Observation& obs, const Vector6& start, Vector6* estimate,
+                     std::vector<Vector6>* trace = nullptr) const;
 
   const ModuleGeometry& geometry() const { return geometry_; }
   const SolverOptions& options() const { return options_; }
