@@ -116,7 +116,7 @@ struct Stats {
   Vector6 sum_sq = Vector6::Zero();
   Vector6 sum = Vector6::Zero();
   Vector6 sum_var = Vector6::Zero();
-  double nees3 = 0;  // x, y, psi: what the spots determine directly
+  double nees5 = 0;  // x, y, theta, phi, psi: all but z, which the parallel beams leave to its prior
   double nees6 = 0;
   std::vector<double> t_s;
   std::vector<Vector6> err, sigma;
@@ -126,14 +126,14 @@ struct Stats {
     sum += e;
     sum_sq += e.cwiseProduct(e);
     for (int i = 0; i < 6; ++i) sum_var[i] += c(i, i);
-    const int idx[3] = {0, 1, 5};
-    Eigen::Matrix3d c3;
-    Eigen::Vector3d e3;
-    for (int i = 0; i < 3; ++i) {
-      e3[i] = e[idx[i]];
-      for (int j = 0; j < 3; ++j) c3(i, j) = c(idx[i], idx[j]);
+    const int idx[5] = {0, 1, 3, 4, 5};
+    Eigen::Matrix<double, 5, 5> c5;
+    Eigen::Matrix<double, 5, 1> e5;
+    for (int i = 0; i < 5; ++i) {
+      e5[i] = e[idx[i]];
+      for (int j = 0; j < 5; ++j) c5(i, j) = c(idx[i], idx[j]);
     }
-    nees3 += e3.dot(c3.ldlt().solve(e3));
+    nees5 += e5.dot(c5.ldlt().solve(e5));
     nees6 += e.dot(c.ldlt().solve(e));
     t_s.push_back(t);
     err.push_back(e);
@@ -171,21 +171,24 @@ void WriteStats(const std::vector<const Stats*>& all, civnav::CsvWriter* csv, st
           .End();
     }
   }
-  md << "\n| estimate | mean NEES (x, y, psi; 3 dof) | 95% band | mean NEES (6 dof) | 95% band |\n"
+  md << "\n| estimate | mean NEES (all but z; 5 dof) | 95% band | mean NEES (6 dof) | 95% band |\n"
         "|---|---|---|---|---|\n";
   for (const Stats* s : all) {
     if (s->n == 0) continue;
-    const auto b3 = NeesBand(3, s->n);
+    const auto b5 = NeesBand(5, s->n);
     const auto b6 = NeesBand(6, s->n);
-    const double m3 = s->nees3 / s->n;
+    const double m5 = s->nees5 / s->n;
     const double m6 = s->nees6 / s->n;
-    md << "| " << s->name << " | " << Num(m3)
-       << (m3 >= b3.first && m3 <= b3.second ? " (in)" : " (OUT)") << " | [" << Num(b3.first)
-       << ", " << Num(b3.second) << "] | " << Num(m6)
+    md << "| " << s->name << " | " << Num(m5)
+       << (m5 >= b5.first && m5 <= b5.second ? " (in)" : " (OUT)") << " | [" << Num(b5.first)
+       << ", " << Num(b5.second) << "] | " << Num(m6)
        << (m6 >= b6.first && m6 <= b6.second ? " (in)" : " (OUT)") << " | [" << Num(b6.first)
        << ", " << Num(b6.second) << "] |\n";
   }
-  md << "\n";
+  md << "\nThe 95% band assumes independent frames: it fits per-frame solves; an EKF's errors are "
+        "correlated in time, so its mean NEES is only indicative. The 6-dof NEES includes z, whose "
+        "error with parallel beams is the truth's offset from the prior mean (zero in a simulation "
+        "at the nominal distance, which pulls the 6-dof mean towards 5).\n\n";
 }
 
 void PlotErrors(const Stats& a, const Stats* b, const std::string& title, const std::string& path) {

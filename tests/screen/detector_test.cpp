@@ -22,12 +22,14 @@ std::vector<DetectedSpot> Detect(const std::vector<uint8_t>& pixels, const Rende
 // RMS over `n` random sub-pixel positions of the centroid error (pixels), one spot per image.
 double CentroidRms(int n, const DetectorOptions& o, int* misses) {
   std::mt19937 rng(42);
-  std::uniform_real_distribution<double> x(40.0, 600.0), y(40.0, 440.0);
+  std::uniform_real_distribution<double> x(30.0, 290.0), y(30.0, 210.0);
   double sum2 = 0.0;
   *misses = 0;
   for (int k = 0; k < n; ++k) {
     const Eigen::Vector2d truth(x(rng), y(rng));
-    RenderOptions r;
+    RenderOptions r;  // a 320 x 240 crop keeps the test quick
+    r.width = 320;
+    r.height = 240;
     r.noise_sigma = 2.0;
     r.seed = 1000 + k;
     const auto spots = Detect(RenderSpots({truth}, kIdentity, r), r, o);
@@ -49,9 +51,10 @@ TEST(DetectSpots, SubPixelAccuracyOverRandomPositions) {
   const double plain_rms = CentroidRms(200, plain, &plain_misses);
   RecordProperty("rms_px", std::to_string(rms));
   RecordProperty("rms_px_blob_pixels_only", std::to_string(plain_rms));
-  std::printf("[ measured ] centroid RMS error over 200 random positions (sigma 2 px, peak 200, "
-              "noise 2): %.4f px (window), %.4f px (blob pixels only)\n",
-              rms, plain_rms);
+  std::printf(
+      "[ measured ] centroid RMS error over 200 random positions (sigma 2 px, peak 200, "
+      "noise 2): %.4f px (window), %.4f px (blob pixels only)\n",
+      rms, plain_rms);
   EXPECT_EQ(misses, 0);
   EXPECT_EQ(plain_misses, 0);
   EXPECT_LT(rms, 0.1);
@@ -62,8 +65,9 @@ TEST(DetectSpots, SubPixelAccuracyOverRandomPositions) {
 TEST(DetectSpots, NoiseFreeSpotIsFoundToAHundredthOfAPixel) {
   RenderOptions r;
   r.noise_sigma = 0.0;
-  for (const Eigen::Vector2d& truth : {Eigen::Vector2d(100.25, 200.75), Eigen::Vector2d(321.5, 99.1),
-                                      Eigen::Vector2d(500.0, 400.0)}) {
+  for (const Eigen::Vector2d& truth :
+       {Eigen::Vector2d(100.25, 200.75), Eigen::Vector2d(321.5, 99.1),
+        Eigen::Vector2d(500.0, 400.0)}) {
     const auto spots = Detect(RenderSpots({truth}, kIdentity, r), r);
     ASSERT_EQ(spots.size(), 1u);
     EXPECT_LT((spots[0].px - truth).norm(), 0.01) << truth.transpose();
@@ -111,8 +115,8 @@ TEST(DetectSpots, MaxSpotsKeepsTheBrightest) {
 TEST(DetectSpots, SpotOnTheBorderIsRejected) {
   RenderOptions r;
   const Eigen::Vector2d inside(300.4, 200.6);
-  for (const Eigen::Vector2d& edge : {Eigen::Vector2d(1.0, 240.0), Eigen::Vector2d(320.0, 478.5),
-                                     Eigen::Vector2d(639.0, 0.0)}) {
+  for (const Eigen::Vector2d& edge :
+       {Eigen::Vector2d(1.0, 240.0), Eigen::Vector2d(320.0, 478.5), Eigen::Vector2d(639.0, 0.0)}) {
     const auto spots = Detect(RenderSpots({inside, edge}, kIdentity, r), r);
     ASSERT_EQ(spots.size(), 1u) << edge.transpose();
     EXPECT_LT((spots[0].px - inside).norm(), 0.1);
@@ -149,8 +153,8 @@ TEST(DetectSpots, ColourImagesUseTheRedChannel) {
     bgr[3 * i + 1] = green_img[i];
     bgr[3 * i + 2] = red_img[i];
   }
-  for (const auto& [format, bytes] : {std::make_pair(PixelFormat::kRgb8, &rgb),
-                                      std::make_pair(PixelFormat::kBgr8, &bgr)}) {
+  for (const auto& [format, bytes] :
+       {std::make_pair(PixelFormat::kRgb8, &rgb), std::make_pair(PixelFormat::kBgr8, &bgr)}) {
     ImageView v;
     v.width = r.width;
     v.height = r.height;

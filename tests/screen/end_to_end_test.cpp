@@ -25,10 +25,10 @@ Scene MakeScene() {
   const Eigen::Matrix3d R = (Eigen::AngleAxisd(8.0 * kPi / 180, Eigen::Vector3d::UnitY()) *
                              Eigen::AngleAxisd(5.0 * kPi / 180, Eigen::Vector3d::UnitX()))
                                 .toRotationMatrix();  // camera_R_station
-  const Eigen::Vector3d t(0.0, 0.0, 0.75);             // station origin in the camera frame
+  const Eigen::Vector3d t(0.0, 0.0, 0.75);            // station origin in the camera frame
   Scene s;
-  s.corners_m = {Eigen::Vector2d(-0.3, -0.2), Eigen::Vector2d(0.3, -0.2),
-                 Eigen::Vector2d(0.3, 0.2), Eigen::Vector2d(-0.3, 0.2)};
+  s.corners_m = {Eigen::Vector2d(-0.3, -0.2), Eigen::Vector2d(0.3, -0.2), Eigen::Vector2d(0.3, 0.2),
+                 Eigen::Vector2d(-0.3, 0.2)};
   for (int i = 0; i < 4; ++i) {
     const Eigen::Vector3d p = R * Eigen::Vector3d(s.corners_m[i].x(), s.corners_m[i].y(), 0) + t;
     s.corners_px[i] = Eigen::Vector2d(320 + 700 * p.x() / p.z(), 240 + 700 * p.y() / p.z());
@@ -72,9 +72,10 @@ TEST(EndToEnd, TwoSpotsBackToMetresWithinTwoTenthsOfAMillimetre) {
   }
   const double rms_m = std::sqrt(sum2 / n);
   const Eigen::Matrix2d J = h.JacobianAt(Eigen::Vector2d(320, 240));
-  std::printf("[ measured ] end-to-end RMS error on the screen over %d spots: %.4f mm "
-              "(%.3f mm/px at the image centre; reported sigma_m mean %.4f mm per axis)\n",
-              n, 1e3 * rms_m, 1e3 * std::sqrt(std::abs(J.determinant())), 1e3 * sigma_sum / n);
+  std::printf(
+      "[ measured ] end-to-end RMS error on the screen over %d spots: %.4f mm "
+      "(%.3f mm/px at the image centre; reported sigma_m mean %.4f mm per axis)\n",
+      n, 1e3 * rms_m, 1e3 * std::sqrt(std::abs(J.determinant())), 1e3 * sigma_sum / n);
   RecordProperty("rms_mm", std::to_string(1e3 * rms_m));
   EXPECT_LT(rms_m, 0.2e-3);
 }

@@ -66,8 +66,8 @@ TEST(Homography, RecoversAKnownProjectiveMap) {
   const Eigen::Matrix3d a = h.H() / h.H().norm(), b = truth / truth.norm();
   EXPECT_LT(std::min((a - b).norm(), (a + b).norm()), 1e-10);
   // ...so the same map away from the corners too.
-  for (const Eigen::Vector2d& p : {Eigen::Vector2d(10, 20), Eigen::Vector2d(320, 240),
-                                  Eigen::Vector2d(600, 470)}) {
+  for (const Eigen::Vector2d& p :
+       {Eigen::Vector2d(10, 20), Eigen::Vector2d(320, 240), Eigen::Vector2d(600, 470)}) {
     const Eigen::Vector2d expected = (truth * p.homogeneous()).hnormalized();
     EXPECT_LT((h.PixelToScreen(p) - expected).norm(), 1e-12) << p.transpose();
   }
@@ -102,8 +102,8 @@ TEST(Homography, DegenerateCornersThrowSayingWhy) {
 TEST(Homography, JacobianMatchesCentralDifferences) {
   const Homography h = Homography::FromCorners(kPx, kM);
   const double step = 1e-3;  // pixels
-  for (const Eigen::Vector2d& px : {Eigen::Vector2d(100.5, 80.25), Eigen::Vector2d(320, 240),
-                                   Eigen::Vector2d(550.3, 410.9)}) {
+  for (const Eigen::Vector2d& px :
+       {Eigen::Vector2d(100.5, 80.25), Eigen::Vector2d(320, 240), Eigen::Vector2d(550.3, 410.9)}) {
     Eigen::Matrix2d numeric;
     for (int k = 0; k < 2; ++k) {
       const Eigen::Vector2d d = step * Eigen::Vector2d::Unit(k);
@@ -120,10 +120,10 @@ TEST(Homography, FromMatrixAndIdentity) {
   EXPECT_LT((id.PixelToScreen(Eigen::Vector2d(3, 4)) - Eigen::Vector2d(3, 4)).norm(), 1e-15);
   const Homography h = Homography::FromCorners(kPx, kM);
   const Homography g = Homography::FromMatrix(5.0 * h.H());
-  EXPECT_LT((g.PixelToScreen(Eigen::Vector2d(200, 300)) -
-             h.PixelToScreen(Eigen::Vector2d(200, 300)))
-                .norm(),
-            1e-12);
+  EXPECT_LT(
+      (g.PixelToScreen(Eigen::Vector2d(200, 300)) - h.PixelToScreen(Eigen::Vector2d(200, 300)))
+          .norm(),
+      1e-12);
   EXPECT_THROW(Homography::FromMatrix(Eigen::Matrix3d::Zero()), std::invalid_argument);
   Eigen::Matrix3d rank2 = Eigen::Matrix3d::Identity();
   rank2(2, 2) = 0.0;

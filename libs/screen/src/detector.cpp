@@ -82,8 +82,8 @@ void CheckImage(const ImageView& image) {
   } else if (image.data == nullptr) {
     why << "image data is null";
   } else if (image.row_stride < image.width * BytesPerPixel(image.format)) {
-    why << "row_stride " << image.row_stride << " is less than width * bytes per pixel = "
-        << image.width * BytesPerPixel(image.format);
+    why << "row_stride " << image.row_stride
+        << " is less than width * bytes per pixel = " << image.width * BytesPerPixel(image.format);
   } else {
     return;
   }
@@ -138,8 +138,8 @@ std::vector<DetectedSpot> DetectSpots(const ImageView& image, const Homography& 
   const double max_value = levels.max, background = levels.median;
   if (!(max_value > background)) return {};
   const double noise = std::max(1.4826 * levels.mad, 1.0);
-  const double level = background + std::max(o.threshold * (max_value - background),
-                                             o.min_contrast_sigmas * noise);
+  const double level =
+      background + std::max(o.threshold * (max_value - background), o.min_contrast_sigmas * noise);
   if (!(max_value > level)) return {};
 
   // Integer intensities: I > level exactly when I > floor(level).

@@ -10,10 +10,8 @@
 namespace civnav::screen {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-// Standard normal samples from std::mt19937's raw output (Box-Muller), identical on every
-// platform, unlike std::normal_distribution whose algorithm the standard leaves open.
+// Standard normal samples from std::mt19937's raw output (Marsaglia's polar method), identical on
+// every platform, unlike std::normal_distribution whose algorithm the standard leaves open.
 class Normal {
  public:
   explicit Normal(uint32_t seed) : engine_(seed) {}
@@ -22,19 +20,21 @@ class Normal {
       has_spare_ = false;
       return spare_;
     }
-    // u1 in (0, 1], u2 in [0, 1), each from 53 random bits.
-    const double u1 = (static_cast<double>(Bits53()) + 1.0) / 9007199254740992.0;
-    const double u2 = static_cast<double>(Bits53()) / 9007199254740992.0;
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    spare_ = r * std::sin(2.0 * kPi * u2);
+    double x, y, s;
+    do {
+      x = Uniform();
+      y = Uniform();
+      s = x * x + y * y;
+    } while (s >= 1.0 || s == 0.0);
+    const double f = std::sqrt(-2.0 * std::log(s) / s);
+    spare_ = y * f;
     has_spare_ = true;
-    return r * std::cos(2.0 * kPi * u2);
+    return x * f;
   }
 
  private:
-  uint64_t Bits53() {
-    const uint64_t hi = engine_() >> 5, lo = engine_() >> 6;  // 27 + 26 bits
-    return (hi << 26) | lo;
+  double Uniform() {  // in (-1, 1), 32 random bits
+    return (static_cast<double>(engine_()) + 0.5) * (2.0 / 4294967296.0) - 1.0;
   }
   std::mt19937 engine_;
   double spare_ = 0.0;

@@ -40,9 +40,10 @@ struct ImageView {
 };
 
 // The projective map between a screen's pixels and its metres, calibrated from four marks.
-// H() maps pixels to metres: [u v 1]^T ~ H [x y 1]^T. It is scaled so that the third
-// homogeneous coordinate w = H.row(2) . [x y 1]^T is 1 at the centroid of the four corner pixels;
-// w is positive over the whole screen.
+// H() maps pixels to metres: [u v 1]^T ~ H [x y 1]^T. From FromCorners it is scaled so that the
+// third homogeneous coordinate w = H.row(2) . [x y 1]^T is 1 at the centroid of the four corner
+// pixels (w is then positive over the whole screen); FromMatrix scales its input to a largest
+// singular value of 1.
 class Homography {
  public:
   // Identity (pixels = metres); mostly useful for tests.
@@ -68,7 +69,7 @@ class Homography {
   // cov_m = J cov_px J^T.
   Eigen::Matrix2d JacobianAt(const Eigen::Vector2d& px) const;
 
-  const Eigen::Matrix3d& H() const { return H_; }          // px -> m
+  const Eigen::Matrix3d& H() const { return H_; }            // px -> m
   const Eigen::Matrix3d& HInverse() const { return Hinv_; }  // m -> px
 
  private:
@@ -84,7 +85,7 @@ class Homography {
 // = median absolute deviation from b). The second term keeps a dark image of pure noise from
 // producing spots; it is inactive for real spots (threshold * (M - b) is larger).
 struct DetectorOptions {
-  double threshold = 0.5;  // in (0, 1): fraction of (max - median) above the median
+  double threshold = 0.5;            // in (0, 1): fraction of (max - median) above the median
   double min_contrast_sigmas = 6.0;  // >= 0; 0 disables the noise floor
   int min_area_px = 3;               // blob size limits (pixels above the threshold), inclusive
   int max_area_px = 2000;
@@ -118,6 +119,8 @@ struct DetectedSpot {
 // biased), as are blobs outside [min_area_px, max_area_px]. Results are sorted by decreasing total
 // intensity, at most max_spots of them. Returns an empty vector for a flat image (max = median,
 // e.g. all dark) or one with nothing above the noise floor.
+// The background is one level for the whole image (its median): uneven illumination across the
+// screen is not modelled.
 // Colour images: only the red channel is used (the lasers are red line lasers), for kRgb8 the
 // first byte of a pixel, for kBgr8 the third. kGray16 is read little-endian.
 // Throws std::invalid_argument for invalid options or an inconsistent image view (non-positive
@@ -149,7 +152,7 @@ Assignment AssignSpots(const std::vector<Eigen::Vector2d>& predicted_m,
 // image, intensity background + sum_k peak * exp(-|px - px_k|^2 / (2 spot_sigma_px^2)) sampled at
 // pixel centres, px_k = h.ScreenToPixel(spots_m[k]), plus additive Gaussian noise (noise_sigma),
 // rounded to the nearest integer and clamped to [0, 255]. The noise comes from std::mt19937 seeded
-// with seed through a Box-Muller transform of its raw output, so images are the same on every
+// with seed through the polar method on its raw output, so images are the same on every
 // platform. Throws std::invalid_argument for non-positive sizes or spot_sigma_px, negative
 // noise_sigma or non-finite values.
 struct RenderOptions {
