@@ -116,7 +116,8 @@ struct Stats {
   Vector6 sum_sq = Vector6::Zero();
   Vector6 sum = Vector6::Zero();
   Vector6 sum_var = Vector6::Zero();
-  double nees5 = 0;  // x, y, theta, phi, psi: all but z, which the parallel beams leave to its prior
+  double nees5 =
+      0;  // x, y, theta, phi, psi: all but z, which the parallel beams leave to its prior
   double nees6 = 0;
   std::vector<double> t_s;
   std::vector<Vector6> err, sigma;

@@ -4,8 +4,10 @@
 #include <filesystem>
 
 #include "civnav/convert/displacement.h"
+#include "civnav/convert/screen.h"
 #include "civnav/displacement/config_io.h"
 #include "civnav/runtime/program.h"
+#include "civnav/screen/config_io.h"
 #include "civnav/sim/displacement_sim.h"
 
 namespace {
@@ -45,6 +47,25 @@ class SimNode : public civnav::runtime::Node {
     s.drop_probability =
         c.GetDoubleOr("scenario", "drop_probability", 0, civnav::Bounds{0, 1, false, true});
     split_ = c.GetBoolOr("scenario", "split_screens", false);
+    images_ = c.GetChoiceOr("scenario", "output", "spots", {"spots", "images"}) == "images";
+    if (images_) {
+      // The screen cameras: their calibration from the estimator config, the rendering here.
+      for (int i = 0; i < 2; ++i) {
+        const char* section = i == 0 ? "camera_a" : "camera_b";
+        cameras_[i] = civnav::screen::LoadCameraSettings(estimator, section);
+        if (!cameras_[i])
+          c.Fail("scenario", "output", std::string("images need [") + section + "] in " + est);
+      }
+      render_.width = static_cast<int>(c.GetIntOr("images", "width_px", 640, 16, 8192));
+      render_.height = static_cast<int>(c.GetIntOr("images", "height_px", 480, 16, 8192));
+      render_.spot_sigma_px =
+          c.GetDoubleOr("images", "spot_sigma_px", 2.0, civnav::Bounds::Positive());
+      render_.peak = c.GetDoubleOr("images", "peak", 200, civnav::Bounds::Between(1, 255));
+      render_.background =
+          c.GetDoubleOr("images", "background", 10, civnav::Bounds::Between(0, 254));
+      render_.noise_sigma =
+          c.GetDoubleOr("images", "noise_sigma", 2.0, civnav::Bounds::NonNegative());
+    }
     split_offset_us_ = static_cast<int64_t>(
         1e6 * c.GetDoubleOr("scenario", "split_offset_s", 0.005, civnav::Bounds::NonNegative()));
 
@@ -77,7 +98,10 @@ class SimNode : public civnav::runtime::Node {
         truth[f.module] = f.truth;
         ctx.Publish(ctx.Channel("truth"),
                     cv::ToDisplacementMessage(f.utime, "truth", f.module, f.truth, zero));
-        if (split_) {
+        if (images_) {
+          PublishImage(ctx, f, civnav::displacement::Screen::kA, f.utime, i);
+          if (!split_) PublishImage(ctx, f, civnav::displacement::Screen::kB, f.utime, i);
+        } else if (split_) {
           ctx.Publish(ctx.Channel("spots"), cv::ToSpotsMessage(f.utime, "sim_screen_a", f.module,
                                                                f.observation, cv::Screens::kOnlyA));
         } else {
@@ -88,6 +112,10 @@ class SimNode : public civnav::runtime::Node {
       if (split_) {  // screen B's camera reports a little later, from another host
         for (size_t j = begin; j < i; ++j) {
           const auto& f = frames[j];
+          if (images_) {
+            PublishImage(ctx, f, civnav::displacement::Screen::kB, f.utime + split_offset_us_, j);
+            continue;
+          }
           ctx.Publish(ctx.Channel("spots"),
                       cv::ToSpotsMessage(f.utime + split_offset_us_, "sim_screen_b", f.module,
                                          f.observation, cv::Screens::kOnlyB));
@@ -101,7 +129,26 @@ class SimNode : public civnav::runtime::Node {
   }
 
  private:
+  // Renders what the camera behind `screen` sees of frame f (the spots of that screen) and
+  // publishes it; each image has its own noise seed.
+  void PublishImage(civnav::runtime::Context& ctx, const civnav::sim::SimFrame& f,
+                    civnav::displacement::Screen screen, int64_t utime, size_t index) {
+    const int cam = screen == civnav::displacement::Screen::kA ? 0 : 1;
+    std::vector<Eigen::Vector2d> spots_m;
+    for (const auto& s : f.observation.spots)
+      if (s.screen == screen) spots_m.push_back(s.uv_m);
+    civnav::screen::RenderOptions r = render_;
+    r.seed = scenario_.seed * 7919u + static_cast<uint32_t>(2 * index + cam);
+    ctx.Publish(ctx.Channel("images"),
+                civnav::convert::ToImageMessage(
+                    utime, cameras_[cam]->source, f.module, r.width, r.height,
+                    civnav::screen::RenderSpots(spots_m, cameras_[cam]->homography, r)));
+  }
+
   civnav::displacement::EstimatorSettings settings_;
+  bool images_ = false;
+  std::optional<civnav::screen::CameraSettings> cameras_[2];
+  civnav::screen::RenderOptions render_;
   civnav::sim::DisplacementScenario scenario_;
   bool split_ = false;
   int64_t split_offset_us_ = 5000;
@@ -118,7 +165,9 @@ int main(int argc, char** argv) {
       "every module is base + amplitude * sin(omega t + k * phase_step) ([motion]).",
       {{"spots", "CIVNAV_SPOTS", "out: laser_spots_t"},
        {"truth", "GT_DISPLACEMENT", "out: displacement_t, true module poses"},
-       {"truth_chain", "GT_CHAIN", "out: chain_t, true station poses"}},
+       {"truth_chain", "GT_CHAIN", "out: chain_t, true station poses"},
+       {"images", "CIVNAV_SCREEN_IMAGES",
+        "out: image_t of the screen cameras ([scenario] output = images)"}},
       false};
   return civnav::runtime::Main(argc, argv, spec,
                                [](const Config& c, const civnav::runtime::Options&) {

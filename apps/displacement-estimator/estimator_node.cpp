@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "civnav/convert/displacement.h"
+#include "civnav/convert/screen.h"
 #include "civnav/core/log.h"
 #include "civnav/core/time.h"
 #include "civnav/plot/plot.h"
@@ -54,9 +56,10 @@ bool Usable(displacement::SolveStatus s) {
 
 }  // namespace
 
-EstimatorNode::EstimatorNode(displacement::EstimatorSettings settings,
-                             const runtime::Options& options)
-    : s_(std::move(settings)),
+EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& options)
+    : s_(displacement::LoadEstimatorSettings(config)),
+      cameras_{screen::LoadCameraSettings(config, "camera_a"),
+               screen::LoadCameraSettings(config, "camera_b")},
       options_(options),
       solver_(s_.geometry, s_.solver),
       assembler_(s_.modules, !s_.geometry.lasers_b.empty(), !s_.geometry.lasers_a.empty(),
@@ -86,8 +89,7 @@ EstimatorNode::EstimatorNode(displacement::EstimatorSettings settings,
     chain_csv_ = std::make_unique<CsvWriter>((dir / "chain.csv").string(), chain_header);
     std::vector<std::string> conv_header = {"utime", "module", "iteration"};
     for (const char* n : kPoseNames) conv_header.emplace_back(n);
-    convergence_csv_ =
-        std::make_unique<CsvWriter>((dir / "convergence.csv").string(), conv_header);
+    convergence_csv_ = std::make_unique<CsvWriter>((dir / "convergence.csv").string(), conv_header);
     displacement_csv_ = std::make_unique<CsvWriter>(
         (dir / "displacement.csv").string(),
         std::vector<std::string>{"utc", "utime", "station", "dx_mm", "dy_mm", "dz_mm",
@@ -99,6 +101,72 @@ EstimatorNode::EstimatorNode(displacement::EstimatorSettings settings,
 void EstimatorNode::Start(runtime::Context& ctx) {
   ctx.Subscribe<laser_spots_t>(ctx.Channel("spots"),
                                [this, &ctx](const laser_spots_t& m) { OnSpots(ctx, m); });
+  if (cameras_[0] || cameras_[1])
+    ctx.Subscribe<image_t>(ctx.Channel("images"),
+                           [this, &ctx](const image_t& m) { OnImage(ctx, m); });
+}
+
+void EstimatorNode::OnImage(runtime::Context& ctx, const image_t& msg) {
+  int cam = -1;
+  for (int i = 0; i < 2; ++i)
+    if (cameras_[i] && cameras_[i]->source == msg.source) cam = i;
+  if (cam < 0) {
+    ctx.Reject("value", "image from camera '" + msg.source +
+                            "', which is neither [camera_a] source nor [camera_b] source");
+    return;
+  }
+  if (msg.module < 0 || msg.module >= s_.modules) {
+    ctx.Reject("value", "image for module " + std::to_string(msg.module) +
+                            ", but [geometry] modules = " + std::to_string(s_.modules));
+    return;
+  }
+  const auto view = convert::ToImageView(msg);
+  if (!view) {
+    ctx.Reject("value",
+               "image pixel format " + std::to_string(msg.pixel_format) + " not supported");
+    return;
+  }
+  const screen::CameraSettings& camera = *cameras_[cam];
+  const auto detections = screen::DetectSpots(*view, camera.homography, camera.detector);
+  // The assignment rule: each laser aimed at this screen has a predicted spot at the module's
+  // latest good estimate; detections and lasers are matched one-to-one by increasing distance
+  // within the camera's gate_m (screen.h). Before the module's first good solve the pose may be
+  // far from the configured start, so the predicted pattern is first moved onto the detections'
+  // centroid (this needs as many detections as lasers; otherwise the image waits for a later one).
+  const displacement::Screen screen =
+      cam == 0 ? displacement::Screen::kA : displacement::Screen::kB;
+  const auto& lasers = cam == 0 ? s_.geometry.lasers_b : s_.geometry.lasers_a;
+  const ModuleState& state = modules_[msg.module];
+  std::vector<Eigen::Vector2d> predicted(lasers.size());
+  for (size_t i = 0; i < lasers.size(); ++i) {
+    if (!displacement::PredictSpot(s_.geometry, state.start, screen, static_cast<int>(i),
+                                   &predicted[i], nullptr))
+      predicted[i].setConstant(std::numeric_limits<double>::max());
+  }
+  if (!state.has_estimate && !predicted.empty()) {
+    if (detections.size() != predicted.size()) {
+      ctx.Reject("unassigned_spot", "module " + std::to_string(msg.module) + " camera '" +
+                                        msg.source + "': " + std::to_string(detections.size()) +
+                                        " spots for " + std::to_string(predicted.size()) +
+                                        " lasers before the first solve");
+      return;
+    }
+    Eigen::Vector2d shift = Eigen::Vector2d::Zero();
+    for (size_t i = 0; i < predicted.size(); ++i) shift += detections[i].uv_m - predicted[i];
+    shift /= static_cast<double>(predicted.size());
+    for (auto& p : predicted) p += shift;
+  }
+  const auto assignment = screen::AssignSpots(predicted, detections, camera.gate_m);
+  for (int d : assignment.unmatched_detections)
+    ctx.Reject("unassigned_spot", "module " + std::to_string(msg.module) + " camera '" +
+                                      msg.source + "': spot at pixel (" +
+                                      std::to_string(detections[d].px.x()) + ", " +
+                                      std::to_string(detections[d].px.y()) +
+                                      ") is not within gate_m of any laser's predicted spot");
+  displacement::Observation part;
+  for (const auto& [laser, d] : assignment.pairs)
+    part.spots.push_back({screen, laser, detections[d].uv_m, detections[d].sigma_m});
+  AddPart(ctx, msg.module, msg.utime, part);
 }
 
 void EstimatorNode::OnSpots(runtime::Context& ctx, const laser_spots_t& msg) {
@@ -113,8 +181,13 @@ void EstimatorNode::OnSpots(runtime::Context& ctx, const laser_spots_t& msg) {
     ctx.Reject("value", "module " + std::to_string(msg.module) + ": " + error);
     return;
   }
+  AddPart(ctx, msg.module, msg.utime, part);
+}
+
+void EstimatorNode::AddPart(runtime::Context& ctx, int module, int64_t utime,
+                            const displacement::Observation& part) {
   ready_.clear();
-  assembler_.Add(msg.module, msg.utime, part, &ready_);
+  assembler_.Add(module, utime, part, &ready_);
   for (const auto& f : ready_) Process(ctx, f);
 }
 
@@ -150,6 +223,7 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   const bool usable = Usable(sum.status);
   // A failed solve keeps its start as the estimate (never NaN); the next frame restarts there.
   m.start = usable ? estimate : s_.start;
+  m.has_estimate = usable;
   ctx.Publish(ctx.Channel("displacement"),
               convert::ToDisplacementMessage(frame.utime, "solve", frame.module, estimate, sum));
   if (poses_csv_)
@@ -282,9 +356,11 @@ void EstimatorNode::WritePlots() const {
       plot::Axes ax;
       ax.xlabel = "time (s)";
       ax.ylabel = labels[q];
-      ax.series.push_back(MakeSeries("solve", solve_plot_[m].t_s, solve_plot_[m].values[q], plot::Style::kPoints));
+      ax.series.push_back(
+          MakeSeries("solve", solve_plot_[m].t_s, solve_plot_[m].values[q], plot::Style::kPoints));
       if (!track_plot_[m].t_s.empty())
-        ax.series.push_back(MakeSeries("EKF", track_plot_[m].t_s, track_plot_[m].values[q], plot::Style::kLine));
+        ax.series.push_back(
+            MakeSeries("EKF", track_plot_[m].t_s, track_plot_[m].values[q], plot::Style::kLine));
       fig.panels.push_back(std::move(ax));
     }
     plot::SavePng(fig, (dir / ("module" + std::to_string(m) + ".png")).string());
@@ -317,7 +393,8 @@ void EstimatorNode::WritePlots() const {
       plot::Axes ax;
       ax.xlabel = "time (s)";
       ax.ylabel = names[q];
-      ax.series.push_back(MakeSeries("estimate", station_plot_.t_s, station_plot_.values[q], plot::Style::kLine));
+      ax.series.push_back(
+          MakeSeries("estimate", station_plot_.t_s, station_plot_.values[q], plot::Style::kLine));
       fig.panels.push_back(std::move(ax));
     }
     plot::SavePng(fig, (dir / "displacement_last_station.png").string());

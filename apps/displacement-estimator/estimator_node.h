@@ -11,19 +11,21 @@
 #include "civnav/displacement/config_io.h"
 #include "civnav/displacement/frame_assembler.h"
 #include "civnav/runtime/program.h"
+#include "civnav/screen/config_io.h"
 
 namespace civnav::apps {
 
 class EstimatorNode : public runtime::Node {
  public:
-  EstimatorNode(displacement::EstimatorSettings settings, const runtime::Options& options);
+  EstimatorNode(const Config& config, const runtime::Options& options);
   void Start(runtime::Context& ctx) override;
   void Finish(runtime::Context& ctx) override;
 
  private:
   struct ModuleState {
     displacement::Vector6 start;
-    bool traced = false;  // the first solve's iterates go to convergence.csv
+    bool traced = false;        // the first solve's iterates go to convergence.csv
+    bool has_estimate = false;  // `start` is the last good solve, not the configured start
     std::unique_ptr<displacement::DisplacementEkf> ekf;
   };
   struct EpochEntry {
@@ -37,6 +39,9 @@ class EstimatorNode : public runtime::Node {
   };
 
   void OnSpots(runtime::Context& ctx, const laser_spots_t& msg);
+  void OnImage(runtime::Context& ctx, const image_t& msg);
+  void AddPart(runtime::Context& ctx, int module, int64_t utime,
+               const displacement::Observation& part);
   void Process(runtime::Context& ctx, const displacement::Frame& frame);
   void AddToEpoch(runtime::Context& ctx, int64_t utime, int module,
                   const displacement::Vector6& pose, const displacement::Matrix6& cov);
@@ -44,6 +49,7 @@ class EstimatorNode : public runtime::Node {
   void WritePlots() const;
 
   displacement::EstimatorSettings s_;
+  std::optional<screen::CameraSettings> cameras_[2];  // behind screen A, behind screen B
   runtime::Options options_;
   displacement::Solver solver_;
   displacement::FrameAssembler assembler_;

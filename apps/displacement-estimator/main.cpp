@@ -13,11 +13,12 @@ int main(int argc, char** argv) {
       {{"spots", "CIVNAV_SPOTS", "in: laser_spots_t"},
        {"displacement", "CIVNAV_DISPLACEMENT", "out: displacement_t, per-frame solve"},
        {"track", "CIVNAV_DISPLACEMENT_TRACK", "out: displacement_t, EKF"},
-       {"chain", "CIVNAV_CHAIN", "out: chain_t, stations relative to station 0"}},
+       {"chain", "CIVNAV_CHAIN", "out: chain_t, stations relative to station 0"},
+       {"images", "CIVNAV_SCREEN_IMAGES",
+        "in: image_t from the screen cameras, when [camera_a]/[camera_b] are configured"}},
       true};
   return civnav::runtime::Main(
       argc, argv, spec, [](const civnav::Config& config, const civnav::runtime::Options& options) {
-        return std::make_unique<civnav::apps::EstimatorNode>(
-            civnav::displacement::LoadEstimatorSettings(config), options);
+        return std::make_unique<civnav::apps::EstimatorNode>(config, options);
       });
 }

@@ -4,5 +4,6 @@ civnav_add_library(screen
     src/detector.cpp
     src/assignment.cpp
     src/render.cpp
-  PUBLIC_DEPS Eigen3::Eigen
+    src/config_io.cpp
+  PUBLIC_DEPS Eigen3::Eigen civnav::core
   PRIVATE_DEPS civnav::opencv)

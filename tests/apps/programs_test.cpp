@@ -121,6 +121,45 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
   EXPECT_EQ(rows, 603);
 }
 
+// The screen cameras' images instead of spot messages: civnav-sim renders them, the estimator
+// detects, maps and assigns the spots (config/paper_images_scenario.ini, shortened).
+TEST(Programs, ScreenCameraImagesThroughTheEstimator) {
+  Dir d("images");
+  std::ifstream in(Source("config/paper_images_scenario.ini"));
+  std::stringstream s;
+  s << in.rdbuf();
+  std::string text = s.str();
+  text.replace(text.find("duration_s = 20"), 15, "duration_s = 2 ");
+  text.replace(text.find("estimator_config = displacement_paper.ini"), 41,
+               "estimator_config = " + Source("config/displacement_paper.ini"));
+  WriteFile(d / "scenario.ini", text);
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
+                       (d / "sim.lcmlog") + "?mode=w'",
+                   &out),
+            0)
+      << out;
+  ASSERT_EQ(
+      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
+                 " --in 'file://" + (d / "sim.lcmlog") + "?speed=0' --out 'file://" +
+                 (d / "est.lcmlog") + "?mode=w'",
+             &out),
+      0)
+      << out;
+  // 21 epochs, two images each; every frame solved (21 solves, 21 EKF, 21 chains), none rejected.
+  EXPECT_NE(out.find("displacement-estimator: in 42, out 63, rejected 0"), std::string::npos)
+      << out;
+  ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
+                       (d / "est.lcmlog") + " --results " + (d / "eval"),
+                   &out),
+            0)
+      << out;
+  const auto rmse = ReadSummary(d / "eval/summary.csv");
+  EXPECT_LT(rmse.at("solve.x"), 1e-4);  // sub-pixel centroids: ~0.03 mm, far below the +-1 mm
+  EXPECT_LT(rmse.at("solve.y"), 1e-4);
+  EXPECT_LT(rmse.at("solve.psi"), 1e-3);
+}
+
 // Appends raw bytes as an event of a log.
 void Append(lcm::LogFile* log, const std::string& channel, const std::vector<uint8_t>& bytes) {
   lcm::LogEvent ev{};

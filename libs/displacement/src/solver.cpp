@@ -407,8 +407,8 @@ SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
 }
 
 SolveStatus Iterate(const Problem& prob, const SolverOptions& o, Vector6* P, Linearization* lin,
-                    Linearization* trial, Decomposition* dec, int* iterations,
-                    const char** message, std::vector<Vector6>* trace) {
+                    Linearization* trial, Decomposition* dec, int* iterations, const char** message,
+                    std::vector<Vector6>* trace) {
   Linearization* current = lin;
   Linearization* spare = trial;
   const SolveStatus status =
