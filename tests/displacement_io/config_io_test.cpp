@@ -22,10 +22,17 @@ std::string Replace(std::string t, const std::string& from, const std::string& t
   return t;
 }
 
+// The screen cameras' sections are read by civnav::screen, not here.
+void SkipCameras(const Config& c) {
+  c.DeclareOptionalSection("camera_a");
+  c.DeclareOptionalSection("camera_b");
+}
+
 std::string ErrorOf(const std::string& text) {
   try {
     const Config c = Config::FromString(text, "t.ini");
     LoadEstimatorSettings(c);
+    SkipCameras(c);
     c.CheckAllUsed();
   } catch (const ConfigError& e) {
     return e.what();
@@ -36,6 +43,7 @@ std::string ErrorOf(const std::string& text) {
 TEST(ConfigIo, PaperConfigGivesThePaperGeometry) {
   const Config c = Config::FromString(PaperText(), "paper.ini");
   const EstimatorSettings s = LoadEstimatorSettings(c);
+  SkipCameras(c);
   EXPECT_NO_THROW(c.CheckAllUsed());
   EXPECT_EQ(s.modules, 1);
   ASSERT_EQ(s.geometry.lasers_a.size(), 2u);
@@ -79,6 +87,7 @@ TEST(ConfigIo, DistanceMeterAndMountsAreRead) {
        "[chain]\nmount_2 = 0 0 0.5 0 0 0\n";
   const Config c = Config::FromString(t, "t.ini");
   const EstimatorSettings s = LoadEstimatorSettings(c);
+  SkipCameras(c);
   EXPECT_NO_THROW(c.CheckAllUsed());
   ASSERT_TRUE(s.geometry.distance_meter.has_value());
   EXPECT_DOUBLE_EQ(s.geometry.distance_meter->direction.z(), 1.0);  // normalised
