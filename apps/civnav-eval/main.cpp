@@ -127,12 +127,19 @@ struct Stats {
     sum += e;
     sum_sq += e.cwiseProduct(e);
     for (int i = 0; i < 6; ++i) sum_var[i] += c(i, i);
+    // The five parameters other than z, conditioned on z's error (the Schur complement): the
+    // simulator holds the true z at the prior's mean, so z's error is known to be ~0.
     const int idx[5] = {0, 1, 3, 4, 5};
     Eigen::Matrix<double, 5, 5> c5;
-    Eigen::Matrix<double, 5, 1> e5;
+    Eigen::Matrix<double, 5, 1> e5, cz;
     for (int i = 0; i < 5; ++i) {
       e5[i] = e[idx[i]];
+      cz[i] = c(idx[i], 2);
       for (int j = 0; j < 5; ++j) c5(i, j) = c(idx[i], idx[j]);
+    }
+    if (c(2, 2) > 0) {
+      c5 -= cz * cz.transpose() / c(2, 2);
+      e5 -= cz * (e[2] / c(2, 2));
     }
     nees5 += e5.dot(c5.ldlt().solve(e5));
     nees6 += e.dot(c.ldlt().solve(e));
@@ -172,7 +179,7 @@ void WriteStats(const std::vector<const Stats*>& all, civnav::CsvWriter* csv, st
           .End();
     }
   }
-  md << "\n| estimate | mean NEES (all but z; 5 dof) | 95% band | mean NEES (6 dof) | 95% band |\n"
+  md << "\n| estimate | mean NEES (all but z, given z; 5 dof) | 95% band | mean NEES (6 dof) | 95% band |\n"
         "|---|---|---|---|---|\n";
   for (const Stats* s : all) {
     if (s->n == 0) continue;
