@@ -9,7 +9,7 @@ std::optional<CameraSettings> LoadCameraSettings(const Config& c, const std::str
   const auto px = c.GetDoubles(section, "corners_px", 8);
   const auto m = c.GetDoubles(section, "corners_m", 8);
   std::array<Eigen::Vector2d, 4> corners_px, corners_m;
-  for (int i = 0; i < 4; ++i) {
+  for (size_t i = 0; i < 4; ++i) {
     corners_px[i] = {px[2 * i], px[2 * i + 1]};
     corners_m[i] = {m[2 * i], m[2 * i + 1]};
   }
