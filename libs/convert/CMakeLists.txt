@@ -1,4 +1,5 @@
-# Conversions between LCM messages and library types (the one place that knows both).
+# Conversions between LCM messages (and MRPT's types) and civnav's library types: the one place
+# that knows both sides.
 civnav_add_library(convert
-  SOURCES src/displacement.cpp src/screen.cpp
-  PUBLIC_DEPS civnav::lcmtypes civnav::displacement civnav::screen)
+  SOURCES src/displacement.cpp src/screen.cpp src/mrpt_pose.cpp
+  PUBLIC_DEPS civnav::lcmtypes civnav::displacement civnav::screen mrpt::poses)

@@ -1,0 +1,1 @@
+civnav_add_test(convert_test SOURCES convert_test.cpp DEPS civnav::convert)
