@@ -179,7 +179,8 @@ void WriteStats(const std::vector<const Stats*>& all, civnav::CsvWriter* csv, st
           .End();
     }
   }
-  md << "\n| estimate | mean NEES (all but z, given z; 5 dof) | 95% band | mean NEES (6 dof) | 95% band |\n"
+  md << "\n| estimate | mean NEES (all but z, given z; 5 dof) | 95% band | mean NEES (6 dof) | 95% "
+        "band |\n"
         "|---|---|---|---|---|\n";
   for (const Stats* s : all) {
     if (s->n == 0) continue;

@@ -49,6 +49,12 @@ plot::Series MakeSeries(const std::string& label, const std::vector<double>& x,
   return s;
 }
 
+constexpr int kPlottedModules = 3;
+// The largest image a screen camera may send (pixels); larger ones are rejected unread.
+constexpr int64_t kMaxImagePixels = 4096 * 4096;
+
+bool Finite(const Vector6& p, const Matrix6& c) { return p.allFinite() && c.allFinite(); }
+
 bool Usable(displacement::SolveStatus s) {
   return s == displacement::SolveStatus::kConverged ||
          s == displacement::SolveStatus::kRankDeficient;
@@ -58,24 +64,31 @@ bool Usable(displacement::SolveStatus s) {
 
 EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& options)
     : s_(displacement::LoadEstimatorSettings(config)),
+      window_us_(static_cast<int64_t>(std::llround(s_.pairing_window_s * 1e6))),
       cameras_{screen::LoadCameraSettings(config, "camera_a"),
                screen::LoadCameraSettings(config, "camera_b")},
       options_(options),
       solver_(s_.geometry, s_.solver),
       assembler_(s_.modules, !s_.geometry.lasers_b.empty(), !s_.geometry.lasers_a.empty(),
-                 static_cast<int64_t>(std::llround(s_.pairing_window_s * 1e6))),
+                 window_us_, static_cast<int64_t>(std::llround(s_.pairing_max_latency_s * 1e6))),
       modules_(static_cast<size_t>(s_.modules)),
       epoch_(static_cast<size_t>(s_.modules)),
-      solve_plot_(static_cast<size_t>(s_.modules)),
-      track_plot_(static_cast<size_t>(s_.modules)) {
+      solve_plot_(static_cast<size_t>(std::min(s_.modules, kPlottedModules))),
+      track_plot_(static_cast<size_t>(std::min(s_.modules, kPlottedModules))) {
   for (auto& m : modules_) {
     m.start = s_.start;
     if (s_.ekf_enabled)
       m.ekf = std::make_unique<displacement::DisplacementEkf>(s_.geometry, s_.ekf);
   }
-  station_plot_.values.resize(3);
-  for (auto& p : solve_plot_) p.values.resize(3);
-  for (auto& p : track_plot_) p.values.resize(3);
+  // Screen cameras: one per screen, told apart by their image source, each for a lit screen.
+  if (cameras_[0] && cameras_[1] && cameras_[0]->source == cameras_[1]->source)
+    config.Fail("camera_b", "source",
+                "is the same as [camera_a] source '" + cameras_[0]->source +
+                    "': images could not be told apart");
+  if (cameras_[0] && s_.geometry.lasers_b.empty())
+    config.Fail("camera_a", "", "no laser of station B hits screen A ([laser_b0] is missing)");
+  if (cameras_[1] && s_.geometry.lasers_a.empty())
+    config.Fail("camera_b", "", "no laser of station A hits screen B ([laser_a0] is missing)");
   if (!options_.results_dir.empty()) {
     namespace fs = std::filesystem;
     fs::create_directories(options_.results_dir);
@@ -98,6 +111,24 @@ EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& optio
   }
 }
 
+void EstimatorNode::PlotSeries::Add(double t, double a, double b, double c) {
+  if (seen++ % stride != 0) return;
+  if (t_s.size() >= kMaxPoints) {
+    auto halve = [](std::vector<double>* v) {
+      size_t j = 0;
+      for (size_t i = 0; i < v->size(); i += 2) (*v)[j++] = (*v)[i];
+      v->resize(j);
+    };
+    halve(&t_s);
+    for (auto& v : values) halve(&v);
+    stride *= 2;
+  }
+  t_s.push_back(t);
+  values[0].push_back(a);
+  values[1].push_back(b);
+  values[2].push_back(c);
+}
+
 void EstimatorNode::Start(runtime::Context& ctx) {
   ctx.Subscribe<laser_spots_t>(ctx.Channel("spots"),
                                [this, &ctx](const laser_spots_t& m) { OnSpots(ctx, m); });
@@ -118,6 +149,12 @@ void EstimatorNode::OnImage(runtime::Context& ctx, const image_t& msg) {
   if (msg.module < 0 || msg.module >= s_.modules) {
     ctx.Reject("value", "image for module " + std::to_string(msg.module) +
                             ", but [geometry] modules = " + std::to_string(s_.modules));
+    return;
+  }
+  if (static_cast<int64_t>(msg.width) * msg.height > kMaxImagePixels) {
+    ctx.Reject("size", "image of " + std::to_string(msg.width) + "x" + std::to_string(msg.height) +
+                           " pixels from '" + msg.source +
+                           "' is larger than a screen camera's limit of 4096x4096");
     return;
   }
   const auto view = convert::ToImageView(msg);
@@ -202,6 +239,11 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   const bool trace = convergence_csv_ && !m.traced;
   const displacement::SolveSummary sum =
       solver_.Solve(frame.observation, m.start, &estimate, trace ? &trace_ : nullptr);
+  if (!Finite(estimate, sum.covariance)) {  // the solver never does this; nothing NaN leaves
+    ctx.Reject("nan_result", "module " + std::to_string(frame.module) + " utime " +
+                                 std::to_string(frame.utime) + ": non-finite solve");
+    return;
+  }
   if (trace) {
     m.traced = true;
     for (size_t k = 0; k < trace_.size(); ++k) {
@@ -221,20 +263,25 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
                                  " failed the chi-square gate");
   }
   const bool usable = Usable(sum.status);
-  // A failed solve keeps its start as the estimate (never NaN); the next frame restarts there.
-  m.start = usable ? estimate : s_.start;
-  m.has_estimate = usable;
+  // A failed solve reports its start as the estimate (never NaN). The next frame starts again
+  // from the last good solve; after kMaxFailedSolves failures in a row, from the configured start.
+  if (usable) {
+    m.start = estimate;
+    m.has_estimate = true;
+    m.failed_solves = 0;
+  } else if (++m.failed_solves >= kMaxFailedSolves) {
+    m.start = s_.start;
+    m.has_estimate = false;
+  }
   ctx.Publish(ctx.Channel("displacement"),
               convert::ToDisplacementMessage(frame.utime, "solve", frame.module, estimate, sum));
   if (poses_csv_)
     PoseRow(poses_csv_.get(), frame.utime, frame.module, estimate, sum.iterations,
             displacement::ToString(sum.status), sum.covariance);
   if (usable) {
-    auto& sp = solve_plot_[frame.module];
-    sp.t_s.push_back(t_s);
-    sp.values[0].push_back(estimate[displacement::kX]);
-    sp.values[1].push_back(estimate[displacement::kY]);
-    sp.values[2].push_back(estimate[displacement::kPsi]);
+    if (frame.module < kPlottedModules)
+      solve_plot_[frame.module].Add(t_s, estimate[displacement::kX], estimate[displacement::kY],
+                                    estimate[displacement::kPsi]);
     AddToEpoch(ctx, frame.utime, frame.module, estimate, sum.covariance);
   } else {
     LogDebug("module " + std::to_string(frame.module) + ": " + sum.BriefReport());
@@ -250,27 +297,36 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
         ctx.Reject("gated_spot", "module " + std::to_string(frame.module) + " utime " +
                                      std::to_string(frame.utime) + ": EKF gated " +
                                      std::to_string(u.spots_rejected) + " spots");
+      // An EKF that takes no spot for kMaxFailedUpdates frames while the solves converge has
+      // lost the structure (a jump larger than its gate): start it again from the solve.
+      m.failed_updates = u.accepted ? 0 : m.failed_updates + 1;
+      if (m.failed_updates >= kMaxFailedUpdates &&
+          sum.status == displacement::SolveStatus::kConverged) {
+        LogWarn("module " + std::to_string(frame.module) + " utime " + std::to_string(frame.utime) +
+                ": EKF re-initialised from the solve after " + std::to_string(m.failed_updates) +
+                " updates without a spot");
+        m.ekf->Initialize(estimate, sum.covariance, frame.utime);
+        m.failed_updates = 0;
+      }
     }
-    if (m.ekf->initialized()) {
+    if (m.ekf->initialized() && Finite(m.ekf->state(), m.ekf->covariance())) {
       ctx.Publish(ctx.Channel("track"),
                   convert::ToDisplacementMessage(frame.utime, "ekf", frame.module, m.ekf->state(),
                                                  m.ekf->covariance()));
       if (tracks_csv_)
         PoseRow(tracks_csv_.get(), frame.utime, frame.module, m.ekf->state(), 1, "tracking",
                 m.ekf->covariance());
-      auto& tp = track_plot_[frame.module];
-      tp.t_s.push_back(t_s);
-      tp.values[0].push_back(m.ekf->state()[displacement::kX]);
-      tp.values[1].push_back(m.ekf->state()[displacement::kY]);
-      tp.values[2].push_back(m.ekf->state()[displacement::kPsi]);
+      if (frame.module < kPlottedModules)
+        track_plot_[frame.module].Add(t_s, m.ekf->state()[displacement::kX],
+                                      m.ekf->state()[displacement::kY],
+                                      m.ekf->state()[displacement::kPsi]);
     }
   }
 }
 
 void EstimatorNode::AddToEpoch(runtime::Context& ctx, int64_t utime, int module,
                                const Vector6& pose, const Matrix6& cov) {
-  const auto window = static_cast<int64_t>(std::llround(s_.pairing_window_s * 1e6));
-  if (epoch_utime_ && (utime > *epoch_utime_ + window || epoch_[module].present)) {
+  if (epoch_utime_ && (utime - *epoch_utime_ > window_us_ || epoch_[module].present)) {
     // A new epoch began before the last one had every module: that one cannot be chained.
     LogDebug("chain: epoch " + std::to_string(*epoch_utime_) + " incomplete, skipped");
     for (auto& e : epoch_) e.present = false;
@@ -296,7 +352,10 @@ void EstimatorNode::CloseEpoch(runtime::Context& ctx) {
   epoch_utime_.reset();
 
   ctx.Publish(ctx.Channel("chain"), convert::ToChainMessage(utime, "solve", stations));
-  if (!reference_ && utime >= s_.reference_utime) reference_ = stations;
+  if (!reference_ && utime >= s_.reference_utime) {
+    reference_ = stations;
+    reference_epoch_utime_ = utime;
+  }
   for (size_t k = 0; k < stations.size(); ++k) {
     const auto& st = stations[k];
     if (chain_csv_) {
@@ -316,7 +375,9 @@ void EstimatorNode::CloseEpoch(runtime::Context& ctx) {
     rot.linear() = T_ref.linear().transpose() * T_now.linear();
     const Vector6 drot = displacement::fromTransform(rot);
     const Eigen::Vector3d dt = T_now.translation() - T_ref.translation();
-    const Matrix6 var = st.covariance + ref.covariance;
+    // The reference epoch's own row is exactly zero, with zero sigma.
+    const bool is_reference = utime == reference_epoch_utime_;
+    const Matrix6 var = is_reference ? Matrix6::Zero() : Matrix6(st.covariance + ref.covariance);
     if (displacement_csv_) {
       auto r = displacement_csv_->Begin();
       r.Str(UtimeToIso8601(utime)).Int(utime).Int(static_cast<int64_t>(k));
@@ -326,8 +387,8 @@ void EstimatorNode::CloseEpoch(runtime::Context& ctx) {
       r.End();
     }
     if (k + 1 == stations.size()) {
-      station_plot_.t_s.push_back(static_cast<double>(utime - first_utime_) * 1e-6);
-      for (int i = 0; i < 3; ++i) station_plot_.values[i].push_back(dt[i] * 1e3);
+      station_plot_.Add(static_cast<double>(utime - first_utime_) * 1e-6, dt[0] * 1e3, dt[1] * 1e3,
+                        dt[2] * 1e3);
     }
   }
 }
@@ -348,7 +409,7 @@ void EstimatorNode::WritePlots() const {
   namespace fs = std::filesystem;
   const fs::path dir(options_.results_dir);
   const char* labels[3] = {"x (m)", "y (m)", "psi (rad)"};
-  const int shown = std::min(s_.modules, 3);
+  const int shown = static_cast<int>(solve_plot_.size());
   for (int m = 0; m < shown; ++m) {
     plot::Figure fig;
     fig.title = "module " + std::to_string(m) + ": per-frame solve and EKF";

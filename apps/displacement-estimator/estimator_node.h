@@ -26,6 +26,8 @@ class EstimatorNode : public runtime::Node {
     displacement::Vector6 start;
     bool traced = false;        // the first solve's iterates go to convergence.csv
     bool has_estimate = false;  // `start` is the last good solve, not the configured start
+    int failed_solves = 0;      // in a row; after kMaxFailedSolves the start is reset
+    int failed_updates = 0;     // EKF updates in a row that took no spot; re-initialised after
     std::unique_ptr<displacement::DisplacementEkf> ekf;
   };
   struct EpochEntry {
@@ -33,9 +35,15 @@ class EstimatorNode : public runtime::Node {
     displacement::Vector6 pose;
     displacement::Matrix6 covariance;
   };
+  // Three quantities over time for a PNG, bounded for long live runs: past kMaxPoints samples
+  // every other one is dropped and the sampling stride doubles.
   struct PlotSeries {
+    static constexpr size_t kMaxPoints = 20000;
     std::vector<double> t_s;
-    std::vector<std::vector<double>> values;  // one vector per plotted quantity
+    std::vector<double> values[3];
+    uint64_t seen = 0;
+    uint64_t stride = 1;
+    void Add(double t, double a, double b, double c);
   };
 
   void OnSpots(runtime::Context& ctx, const laser_spots_t& msg);
@@ -48,7 +56,11 @@ class EstimatorNode : public runtime::Node {
   void CloseEpoch(runtime::Context& ctx);
   void WritePlots() const;
 
+  static constexpr int kMaxFailedSolves = 3;
+  static constexpr int kMaxFailedUpdates = 5;
+
   displacement::EstimatorSettings s_;
+  int64_t window_us_;
   std::optional<screen::CameraSettings> cameras_[2];  // behind screen A, behind screen B
   runtime::Options options_;
   displacement::Solver solver_;
@@ -60,6 +72,7 @@ class EstimatorNode : public runtime::Node {
   std::optional<int64_t> epoch_utime_;
   std::vector<EpochEntry> epoch_;
   std::optional<std::vector<displacement::StationPose>> reference_;
+  int64_t reference_epoch_utime_ = -1;
 
   std::unique_ptr<CsvWriter> poses_csv_, tracks_csv_, chain_csv_, displacement_csv_,
       convergence_csv_;

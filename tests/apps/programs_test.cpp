@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include <civnav/chain_t.hpp>
@@ -111,6 +112,36 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
   EXPECT_LT(rmse.at("solve.y"), 1.0e-3);
   EXPECT_LT(rmse.at("solve.psi"), 8e-3);
   EXPECT_LT(rmse.at("ekf.x"), rmse.at("solve.x"));
+  // displacement.csv: the reference epoch (the first) is exactly zero with zero sigma; a later
+  // row is that station's translation change in chain.csv, in millimetres.
+  {
+    civnav::CsvReader disp(d / "res/displacement.csv");
+    civnav::CsvReader chain(d / "res/chain.csv");
+    std::map<std::pair<std::string, std::string>, std::vector<std::string>> chain_rows;
+    std::vector<std::string> f;
+    while (chain.Next(&f)) chain_rows[{f[0], f[1]}] = f;
+    std::string first_utime;
+    int rows = 0;
+    while (disp.Next(&f)) {
+      ++rows;
+      if (first_utime.empty()) first_utime = f[disp.Column("utime")];
+      const std::string station = f[disp.Column("station")];
+      const double dx = std::stod(f[disp.Column("dx_mm")]);
+      if (f[disp.Column("utime")] == first_utime) {
+        EXPECT_EQ(dx, 0.0);
+        EXPECT_EQ(std::stod(f[disp.Column("sx_mm")]), 0.0);
+        continue;
+      }
+      const auto& now = chain_rows.at({f[disp.Column("utime")], station});
+      const auto& ref = chain_rows.at({first_utime, station});
+      EXPECT_NEAR(dx, (std::stod(now[2]) - std::stod(ref[2])) * 1e3, 1e-9);
+      if (station != "0") {
+        EXPECT_GT(std::stod(f[disp.Column("sx_mm")]), 0.0);
+      }
+    }
+    EXPECT_EQ(rows, 201 * 4);  // 201 epochs x (3 modules + station 0)
+    EXPECT_EQ(disp.header()[0], "utc");
+  }
   // poses.csv: one row per frame and module with the covariance upper triangle.
   civnav::CsvReader poses(d / "res/poses.csv");
   EXPECT_EQ(poses.header().size(), 2u + 6u + 2u + 21u);
@@ -179,7 +210,7 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
             0)
       << out;
   // Copy the log, spoiling one spots message in three ways every 50.
-  int spoiled_corrupt = 0, spoiled_truncated = 0, spoiled_nan = 0, good = 0;
+  int spoiled_corrupt = 0, spoiled_truncated = 0, spoiled_nan = 0, spoiled_sigma = 0, good = 0;
   {
     lcm::LogFile in(d / "sim.lcmlog", "r");
     lcm::LogFile outlog(d / "bad.lcmlog", "w");
@@ -199,6 +230,14 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
         } else if (n % 50 == 2) {
           Append(&outlog, ev->channel, std::vector<uint8_t>(b.begin(), b.begin() + b.size() / 2));
           ++spoiled_truncated;
+        } else if (n % 50 == 4) {
+          civnav::laser_spots_t m;
+          m.decode(b.data(), 0, static_cast<int>(b.size()));
+          m.spots[1].sigma_m = 1e300;  // its square overflows: out of [0, 1] m
+          std::vector<uint8_t> e(m.getEncodedSize());
+          m.encode(e.data(), 0, static_cast<int>(e.size()));
+          Append(&outlog, ev->channel, e);
+          ++spoiled_sigma;
         } else if (n % 50 == 3) {
           civnav::laser_spots_t m;
           m.decode(b.data(), 0, static_cast<int>(b.size()));
@@ -214,13 +253,13 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
       Append(&outlog, ev->channel, b);  // the original always follows: nothing is lost
     }
   }
-  ASSERT_EQ(
-      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
-                 (d / "bad.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") + "?mode=w'",
-             &out),
-      0)
+  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
+                       (d / "bad.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
+                       "?mode=w' --results " + (d / "res"),
+                   &out),
+            0)
       << out;
-  const int spoiled = spoiled_corrupt + spoiled_truncated + spoiled_nan;
+  const int spoiled = spoiled_corrupt + spoiled_truncated + spoiled_nan + spoiled_sigma;
   const int total = good + 2 * spoiled;  // every original, plus its spoiled copy
   std::ostringstream expect;
   expect << "in " << total << ", ";
@@ -229,6 +268,17 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
   EXPECT_NE(out.find("undecodable " + std::to_string(spoiled_corrupt + spoiled_truncated)),
             std::string::npos)
       << out;
+  EXPECT_NE(out.find("value " + std::to_string(spoiled_sigma)), std::string::npos) << out;
+  // No result file holds a NaN or an Inf.
+  for (const char* f :
+       {"res/poses.csv", "res/tracks.csv", "res/chain.csv", "res/displacement.csv"}) {
+    std::ifstream csv(d / f);
+    std::stringstream text;
+    text << csv.rdbuf();
+    EXPECT_GT(text.str().size(), 100u) << f;
+    EXPECT_EQ(text.str().find("nan"), std::string::npos) << f;
+    EXPECT_EQ(text.str().find("inf"), std::string::npos) << f;
+  }
   // Every original frame was still solved and nothing published carries a NaN.
   lcm::LogFile est(d / "est.lcmlog", "r");
   int solves = 0;
@@ -237,6 +287,8 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
     civnav::displacement_t m;
     ASSERT_GT(m.decode(ev->data, 0, ev->datalen), 0);
     for (double v : m.pose) ASSERT_TRUE(std::isfinite(v));
+    for (const auto& row : m.covariance)
+      for (double v : row) ASSERT_TRUE(std::isfinite(v));
     ++solves;
   }
   EXPECT_EQ(solves, 201 * 3);
@@ -261,6 +313,9 @@ TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
       {"origin_m = 0 0.9 0\ndirection = 0 0 1", "origin_m = 0 0.9\ndirection = 0 0 1",
        "[laser_a1] origin_m:"},
       {"window_s = 0.02", "window_s = 0.02\nwindow_s = 0.03", "[pairing] window_s: repeated key"},
+      {"window_s = 0.02", "window_s = 1e13", "[pairing] window_s:"},
+      {"source = screen_b_cam", "source = screen_a_cam", "[camera_b] source: is the same"},
+      {"spot_sigma_m = 0.001", "spot_sigma_m = 1e300", "[geometry] spot_sigma_m:"},
   };
   for (const auto& c : cases) {
     std::string t = text;

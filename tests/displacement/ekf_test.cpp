@@ -125,6 +125,17 @@ TEST(DisplacementEkf, InitialisesAtNominalAndRejectsBadInput) {
   EXPECT_FALSE(u.accepted);
   EXPECT_TRUE(ekf.state().allFinite());
   EXPECT_TRUE(ekf.covariance().allFinite());
+  // A sigma whose square overflows would accept the spot through a zero gate distance and turn
+  // the covariance into NaN for good: it is refused, and the state stays as it was.
+  Observation huge = obs;
+  huge.spots[1].sigma_m = 1e300;
+  u = ekf.Update(huge, 3000);
+  EXPECT_FALSE(u.accepted);
+  EXPECT_EQ(ekf.state(), before);
+  EXPECT_TRUE(ekf.covariance().allFinite());
+  u = ekf.Update(obs, 4000);
+  EXPECT_TRUE(u.accepted);
+  EXPECT_TRUE(ekf.covariance().allFinite());
 }
 
 TEST(DisplacementEkf, GateRejectsAnOutlierSpot) {

@@ -281,7 +281,7 @@ TEST(Solver, NanInputIsInvalidAndNeverProducesNan) {
   const ModuleGeometry g = ModuleGeometry::Paper();
   const Solver solver(g, SolverOptions{});
   const Vector6 start = PaperStart();
-  for (int c = 0; c < 5; ++c) {
+  for (int c = 0; c < 7; ++c) {
     Observation obs = PredictAll(g, PaperTruth(), 0.001);
     Vector6 s0 = start;
     if (c == 0) obs.spots[2].uv_m.x() = NAN;
@@ -289,6 +289,8 @@ TEST(Solver, NanInputIsInvalidAndNeverProducesNan) {
     if (c == 2) obs.spots[1].sigma_m = NAN;
     if (c == 3) s0[kPhi] = NAN;
     if (c == 4) obs.spots[3].laser = 5;
+    if (c == 5) obs.spots[1].sigma_m = 1e300;  // squares to Inf: would whiten to 0
+    if (c == 6) obs.spots[1].sigma_m = -1e-3;
     Vector6 est = Vector6::Constant(-1);
     const SolveSummary s = solver.Solve(obs, s0, &est);
     EXPECT_EQ(s.status, SolveStatus::kInvalidInput) << c;

@@ -76,7 +76,8 @@ EstimatorSettings LoadEstimatorSettings(const Config& c) {
   EstimatorSettings s;
   s.modules = static_cast<int>(c.GetInt("geometry", "modules", 1, 10000));
   s.geometry = LoadModuleGeometry(c);
-  const double spot_sigma = c.GetDouble("geometry", "spot_sigma_m", Bounds::Positive());
+  const double spot_sigma =
+      c.GetDouble("geometry", "spot_sigma_m", Bounds{0, 1, true, false});  // (0, 1] m
 
   SolverOptions& o = s.solver;
   const std::string method =
@@ -97,7 +98,11 @@ EstimatorSettings LoadEstimatorSettings(const Config& c) {
   s.start =
       Vec6(c.GetDoublesOr("solver", "start", {0, 0, s.geometry.nominal_distance_m, 0, 0, 0}, 6));
 
-  s.pairing_window_s = c.GetDoubleOr("pairing", "window_s", 0.02, Bounds::NonNegative());
+  s.pairing_window_s = c.GetDoubleOr("pairing", "window_s", 0.02, Bounds::Between(0, 60));
+  s.pairing_max_latency_s =
+      c.GetDoubleOr("pairing", "max_latency_s", 0.5, Bounds::Between(0, 3600));
+  if (s.pairing_max_latency_s < s.pairing_window_s)
+    c.Fail("pairing", "max_latency_s", "must be >= window_s");
 
   s.ekf_enabled = c.GetBoolOr("ekf", "enabled", true);
   if (s.ekf_enabled) {

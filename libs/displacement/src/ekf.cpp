@@ -19,8 +19,9 @@ bool EkfOptions::IsValid(std::string* error) const {
   } else if (!initial_sigma.allFinite() || (initial_sigma.array() <= 0.0).any()) {
     m << "EkfOptions::initial_sigma = [" << initial_sigma.transpose()
       << "], must be finite and > 0";
-  } else if (!std::isfinite(default_sigma_m) || default_sigma_m <= 0.0) {
-    m << "EkfOptions::default_sigma_m = " << default_sigma_m << ", must be finite and > 0";
+  } else if (!SigmaInRange(default_sigma_m)) {
+    m << "EkfOptions::default_sigma_m = " << default_sigma_m << ", must be in [" << kMinSigmaM
+      << ", " << kMaxSigmaM << "]";
   } else if (!std::isfinite(gate_chi2)) {
     m << "EkfOptions::gate_chi2 = " << gate_chi2
       << ", must be finite (> 0 enables the gate, <= 0 disables it)";
@@ -63,10 +64,10 @@ DisplacementEkf::UpdateSummary DisplacementEkf::Update(const Observation& obs, i
     if (screen != 0 && screen != 1) return out;
     const size_t n = screen == 0 ? geometry_.lasers_b.size() : geometry_.lasers_a.size();
     if (s.laser < 0 || static_cast<size_t>(s.laser) >= n) return out;
-    if (!s.uv_m.allFinite() || !std::isfinite(s.sigma_m)) return out;
+    if (!s.uv_m.allFinite() || !ObservedSigmaValid(s.sigma_m, options_.default_sigma_m)) return out;
   }
   if (obs.range_m && (!geometry_.distance_meter || !std::isfinite(*obs.range_m) ||
-                      !std::isfinite(obs.range_sigma_m)))
+                      !ObservedSigmaValid(obs.range_sigma_m, options_.default_sigma_m)))
     return out;
   if (obs.spots.size() > static_cast<size_t>(2 * kMaxLasersPerStation)) return out;
   if (!initialized_) {
@@ -155,10 +156,14 @@ DisplacementEkf::UpdateSummary DisplacementEkf::Update(const Observation& obs, i
     out.dof = 0;
     return out;
   }
-  x_ += dx;
   const Matrix6 IKH = Matrix6::Identity() - K * Hm;
   Matrix6 Pn = IKH * P_ * IKH.transpose();
   Pn.noalias() += K * rvar.head(m).asDiagonal() * K.transpose();
+  if (!Pn.allFinite() || !std::isfinite(out.nis)) {  // commit only a finite state
+    out.dof = 0;
+    return out;
+  }
+  x_ += dx;
   P_ = 0.5 * (Pn + Pn.transpose());
   out.accepted = true;
   return out;

@@ -288,8 +288,8 @@ SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const 
       *message = "spot with a laser index out of range";
       return SolveStatus::kInvalidInput;
     }
-    if (!s.uv_m.allFinite() || std::isnan(s.sigma_m) || std::isinf(s.sigma_m)) {
-      *message = "spot with a non-finite coordinate or sigma";
+    if (!s.uv_m.allFinite() || !ObservedSigmaValid(s.sigma_m, o.default_sigma_m)) {
+      *message = "spot with a non-finite coordinate or a sigma out of range";
       return SolveStatus::kInvalidInput;
     }
     if (slot[screen][s.laser] >= 0) {
@@ -319,8 +319,8 @@ SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const 
       *message = "a range but no distance meter in the geometry";
       return SolveStatus::kInvalidInput;
     }
-    if (!std::isfinite(*obs.range_m) || !std::isfinite(obs.range_sigma_m)) {
-      *message = "non-finite range or range sigma";
+    if (!std::isfinite(*obs.range_m) || !ObservedSigmaValid(obs.range_sigma_m, o.default_sigma_m)) {
+      *message = "non-finite range or a range sigma out of range";
       return SolveStatus::kInvalidInput;
     }
     p->has_range = true;
@@ -434,8 +434,9 @@ bool SolverOptions::IsValid(std::string* error) const {
   } else if (!std::isfinite(z_prior_sigma_m)) {
     m << "SolverOptions::z_prior_sigma_m = " << z_prior_sigma_m
       << ", must be finite (> 0 enables the prior, <= 0 disables it)";
-  } else if (!std::isfinite(default_sigma_m) || default_sigma_m <= 0.0) {
-    m << "SolverOptions::default_sigma_m = " << default_sigma_m << ", must be finite and > 0";
+  } else if (!SigmaInRange(default_sigma_m)) {
+    m << "SolverOptions::default_sigma_m = " << default_sigma_m << ", must be in [" << kMinSigmaM
+      << ", " << kMaxSigmaM << "]";
   } else if (!std::isfinite(gate_chi2)) {
     m << "SolverOptions::gate_chi2 = " << gate_chi2
       << ", must be finite (> 0 enables the gate, <= 0 disables it)";

@@ -198,7 +198,15 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
   try {
     const Config config = Config::FromFile(options.config_path);
     for (const auto& c : spec.channels) {
-      channels[c.key] = config.GetStringOr("channels", c.key, c.default_name);
+      const std::string name = config.GetStringOr("channels", c.key, c.default_name);
+      // LCM reads a subscribed channel as a regular expression: plain names only, so that a
+      // program never subscribes to more than it says (its own output, say).
+      if (name.find_first_not_of(
+              "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-") !=
+          std::string::npos)
+        config.Fail("channels", c.key,
+                    "'" + name + "' is not a plain channel name (letters, digits, _ and - only)");
+      channels[c.key] = name;
     }
     node = factory(config, options);
     config.CheckAllUsed();

@@ -29,7 +29,11 @@ class Checker {
   void Require(bool cond, const std::string& what) {
     if (ok() && !cond) reason_ = "value: " + what;
   }
-  void Utime(int64_t utime) { Require(utime >= 0, "utime is negative"); }
+  // Microseconds since 1970 below 2^62 (year ~148,000): sums of utimes and windows never overflow.
+  void Utime(int64_t utime) {
+    Require(utime >= 0 && utime < (int64_t{1} << 62),
+            "utime " + std::to_string(utime) + " is outside [0, 2^62)");
+  }
   bool ok() const { return reason_.empty(); }
   std::string reason() const { return reason_; }
 
@@ -129,12 +133,14 @@ std::string Validate(const laser_spots_t& m) {
     c.Require(s.screen == laser_spot_t::SCREEN_A || s.screen == laser_spot_t::SCREEN_B,
               "spot screen " + std::to_string(s.screen) + " is neither A (0) nor B (1)");
     c.Require(s.laser >= 0, "negative laser index");
-    c.Require(s.sigma_m >= 0, "negative spots.sigma_m");
+    c.Require(s.sigma_m >= 0 && s.sigma_m <= 1.0,
+              "spots.sigma_m " + std::to_string(s.sigma_m) + " is outside [0, 1] m");
   }
   for (const auto& d : m.distances) {
     c.Finite(d.range_m, "distances.range_m");
     c.Finite(d.sigma_m, "distances.sigma_m");
-    c.Require(d.range_m > 0 && d.sigma_m >= 0, "impossible distance reading");
+    c.Require(d.range_m > 0 && d.sigma_m >= 0 && d.sigma_m <= 10.0,
+              "impossible distance reading (range must be > 0, sigma in [0, 10] m)");
   }
   return c.reason();
 }

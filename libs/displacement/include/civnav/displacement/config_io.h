@@ -33,6 +33,7 @@ struct EstimatorSettings {
   SolverOptions solver;
   Vector6 start = Vector6::Zero();
   double pairing_window_s = 0.02;
+  double pairing_max_latency_s = 0.5;
   bool ekf_enabled = true;
   EkfOptions ekf;
   std::vector<Eigen::Isometry3d> mounts;  ///< one per module; mounts[0] = identity

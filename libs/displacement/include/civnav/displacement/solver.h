@@ -28,6 +28,8 @@
 // prior's and theta, phi are determined only given z (see kinematics.h).
 #pragma once
 
+#include <cmath>
+
 #include <string>
 #include <vector>
 
@@ -37,6 +39,17 @@ namespace civnav::displacement {
 
 // Rows of the largest whitened system: 2 screens x kMaxLasersPerStation spots x 2, range, prior.
 constexpr int kMaxRows = 4 * kMaxLasersPerStation + 2;
+
+// The sigmas a spot or a range may carry (metres, after the default replaces 0): outside this
+// range the whitening over- or underflows, so such an observation is invalid input.
+constexpr double kMinSigmaM = 1e-9;
+constexpr double kMaxSigmaM = 1e3;
+inline bool SigmaInRange(double sigma_m) { return sigma_m >= kMinSigmaM && sigma_m <= kMaxSigmaM; }
+// A spot's or range's own sigma: 0 means "use the default"; NaN, Inf and negatives are invalid.
+inline bool ObservedSigmaValid(double sigma_m, double default_sigma_m) {
+  return std::isfinite(sigma_m) && sigma_m >= 0.0 &&
+         SigmaInRange(sigma_m > 0.0 ? sigma_m : default_sigma_m);
+}
 
 struct SolverOptions {
   enum class Method { kGaussNewton, kLevenbergMarquardt };
