@@ -233,7 +233,8 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
   Read(run_path, false, &logs, &bad);
   if (logs.truth.empty()) throw std::runtime_error("no GT_DISPLACEMENT messages in " + truth_path);
   fs::create_directories(out);
-  const int64_t t0 = logs.truth.begin()->first.second;
+  int64_t t0 = logs.truth.begin()->first.second;
+  for (const auto& [key, pose] : logs.truth) t0 = std::min(t0, key.second);
   int modules = 0;
   for (const auto& [k, v] : logs.truth) modules = std::max(modules, k.first + 1);
 
@@ -262,6 +263,10 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
     }
   }
 
+  if (solve_all.n == 0 && ekf_all.n == 0)
+    throw std::runtime_error("no estimate in " + run_path +
+                             " matches the truth (channels CIVNAV_DISPLACEMENT and "
+                             "CIVNAV_DISPLACEMENT_TRACK, by module and utime)");
   // Chain: every station against the true chain.
   int stations = 0;
   for (const auto& [k, v] : logs.truth_chain) stations = std::max(stations, k.first + 1);

@@ -8,8 +8,11 @@
 // per run of consecutive rows with the same utime and module. `--out` is an LCM URL
 // (`file://x.lcmlog?mode=w`, `udpm://...`) or a plain path, written as an LCM log whose event
 // timestamps are the messages' utimes. Every importer writes non-decreasing utime per channel and
-// strictly increasing utime per module: a source whose clock repeats or goes backwards is
-// restamped (to just after the previous message), and the count is reported.
+// strictly increasing utime per module: when a source's clock repeats or goes backwards, it and
+// every later message are shifted by the same offset (to just after the previous message), so
+// the spacing is kept; the number of messages restamped is reported. A row that does not parse,
+// a second spot of the same laser and screen in one message, or more than 16 spots in one are
+// reported with their line numbers and skipped.
 #include <lcm/lcm-cpp.hpp>
 
 #include <cerrno>
@@ -59,6 +62,9 @@ class Output {
   std::vector<uint8_t> buffer_;
 };
 
+// Two screens, each lit by at most 8 lasers of the other station.
+constexpr size_t kMaxSpotsPerMessage = 16;
+
 bool ParseInt(const std::string& s, long long* v) {
   if (s.empty()) return false;
   char* end = nullptr;
@@ -95,16 +101,20 @@ int ImportSpots(const std::string& path, const std::string& out_target,
   int64_t last_channel_utime = std::numeric_limits<int64_t>::min();
   std::map<int, int64_t> last_module_utime;
 
+  // Restamping shifts the source's clock: after a jump back (or a repeat) every later message
+  // moves by the same offset, so the spacing of the messages is kept.
+  int64_t offset = 0;
   auto flush = [&]() {
     if (!msg) return;
-    int64_t utime = msg->utime;
     const auto it = last_module_utime.find(msg->module);
     int64_t min_utime = last_channel_utime;
     if (it != last_module_utime.end()) min_utime = std::max(min_utime, it->second + 1);
+    int64_t utime = msg->utime + offset;
     if (utime < min_utime) {
+      offset += min_utime - utime;
       utime = min_utime;
-      ++restamped;
     }
+    if (offset != 0) ++restamped;
     msg->utime = utime;
     msg->n_spots = static_cast<int16_t>(msg->spots.size());
     msg->n_distances = 0;
@@ -165,6 +175,19 @@ int ImportSpots(const std::string& path, const std::string& out_target,
     civnav::laser_spot_t s{};
     s.screen = screen == "A" ? civnav::laser_spot_t::SCREEN_A : civnav::laser_spot_t::SCREEN_B;
     s.laser = static_cast<int16_t>(laser);
+    bool duplicate = false;
+    for (const auto& other : msg->spots)
+      duplicate = duplicate || (other.screen == s.screen && other.laser == s.laser);
+    if (duplicate) {
+      reject("a second spot of laser " + std::to_string(laser) + " on screen " + screen +
+             " at utime " + std::to_string(utime));
+      continue;
+    }
+    if (msg->spots.size() >= kMaxSpotsPerMessage) {
+      reject("more than " + std::to_string(kMaxSpotsPerMessage) + " spots at utime " +
+             std::to_string(utime) + " for module " + std::to_string(module));
+      continue;
+    }
     s.u_m = u;
     s.v_m = v;
     s.sigma_m = 0;  // the estimator's configured default

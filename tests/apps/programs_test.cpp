@@ -348,7 +348,9 @@ TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
             "900,0,A,0,0.1,-0.02\n"   // goes backwards: restamped
             "1100,0,C,0,0.1,-0.02\n"  // line 7: bad screen
             "1200,0,A,0,abc,-0.02\n"  // line 8: bad number
-            "1300,1,B,0,-0.1,-0.02\n");
+            "1300,1,B,0,-0.1,-0.02\n"
+            "1300,1,B,0,-0.1,-0.02\n"   // line 10: the same laser twice
+            "1400,0,A,0,0.1,-0.02\n");  // after the jump: shifted by the same offset
   std::string out;
   ASSERT_EQ(
       RunCmd(std::string(IMPORT_EXE) + " spots " + (d / "spots.csv") + " --out " + (d / "s.lcmlog"),
@@ -357,7 +359,9 @@ TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
       << out;
   EXPECT_NE(out.find("spots.csv:7: screen 'C'"), std::string::npos) << out;
   EXPECT_NE(out.find("spots.csv:8: u_m 'abc'"), std::string::npos) << out;
-  EXPECT_NE(out.find("rows 8, messages 3, skipped 2, restamped 1"), std::string::npos) << out;
+  EXPECT_NE(out.find("spots.csv:10: a second spot of laser 0 on screen B"), std::string::npos)
+      << out;
+  EXPECT_NE(out.find("rows 10, messages 4, skipped 3, restamped 3"), std::string::npos) << out;
   lcm::LogFile log(d / "s.lcmlog", "r");
   std::vector<int64_t> utimes;
   std::vector<int> counts;
@@ -368,8 +372,9 @@ TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
     utimes.push_back(m.utime);
     counts.push_back(m.n_spots);
   }
-  EXPECT_EQ(utimes, (std::vector<int64_t>{1000, 1001, 1300}));
-  EXPECT_EQ(counts, (std::vector<int>{4, 1, 1}));
+  // 900 went back 100 us behind 1000: it and every later message move by +101 us.
+  EXPECT_EQ(utimes, (std::vector<int64_t>{1000, 1001, 1401, 1501}));
+  EXPECT_EQ(counts, (std::vector<int>{4, 1, 1, 1}));
 }
 
 TEST(Programs, VersionAndHelp) {

@@ -53,7 +53,9 @@ TEST_P(SolverMethods, NoiseFreeFromPaperStartConvergesWithinTenIterations) {
   const SolveSummary s = solver.Solve(obs, PaperStart(), &est);
   std::cout << s.BriefReport() << "\n";
   EXPECT_EQ(s.status, SolveStatus::kConverged) << s.BriefReport();
-  EXPECT_LE(s.iterations, 10);
+  EXPECT_LE(s.iterations, 10);  // the paper's target
+  // Regression bound at what docs/displacement.md reports: GN 4 iterations, LM 6.
+  EXPECT_LE(s.iterations, GetParam() == SolverOptions::Method::kGaussNewton ? 4 : 6);
   EXPECT_EQ(s.rank, 6);
   EXPECT_EQ(s.spots_used, 4);
   EXPECT_EQ(s.spots_rejected, 0);
@@ -88,7 +90,7 @@ TEST_P(SolverMethods, RandomStartsConverge) {
             << "\n";
   RecordProperty("converged_of_100", ok);
   EXPECT_GE(ok, 100);  // measured: 100/100 for both methods
-  EXPECT_LE(max_iterations, 10);
+  EXPECT_LE(max_iterations, GetParam() == SolverOptions::Method::kGaussNewton ? 4 : 6);
 }
 
 INSTANTIATE_TEST_SUITE_P(GaussNewtonAndLM, SolverMethods,
