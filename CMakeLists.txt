@@ -18,7 +18,9 @@ include(GNUInstallDirs)
 include(civnavTargets)
 
 if(CIVNAV_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  # _GLIBCXX_ASSERTIONS: bounds-checked std::vector::operator[] and friends in this build too.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+                      -D_GLIBCXX_ASSERTIONS)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)

@@ -74,8 +74,12 @@ class SimNode : public civnav::runtime::Node {
     motion.amplitude = Vec6(c, "motion", "amplitude", {0, 0, 0, 0, 0, 0});
     motion.omega_rad_s = Vec6(c, "motion", "omega_rad_s", {0, 0, 0, 0, 0, 0});
     const double phase_step = c.GetDoubleOr("motion", "phase_step_rad", 0.0);
+    // base z is for a module at [geometry] nominal_distance_m; a module with its own
+    // ([module_<k>] nominal_distance_m) is shifted by the difference.
     for (int k = 0; k < s.modules; ++k) {
       civnav::sim::ModuleMotion mk = motion;
+      mk.base[civnav::displacement::kZ] +=
+          settings_.module_geometry[k].nominal_distance_m - settings_.geometry.nominal_distance_m;
       mk.phase_rad = Vector6::Constant(phase_step * k);
       s.motion.push_back(mk);
     }
@@ -85,7 +89,7 @@ class SimNode : public civnav::runtime::Node {
 
   void Start(civnav::runtime::Context& ctx) override {
     namespace cv = civnav::convert;
-    const auto frames = civnav::sim::SimulateDisplacement(settings_.geometry, scenario_);
+    const auto frames = civnav::sim::SimulateDisplacement(settings_.module_geometry, scenario_);
     const civnav::displacement::Matrix6 zero = civnav::displacement::Matrix6::Zero();
     std::vector<Vector6> truth(static_cast<size_t>(scenario_.modules));
     std::vector<civnav::displacement::Matrix6> zeros(truth.size(), zero);

@@ -68,17 +68,19 @@ EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& optio
       cameras_{screen::LoadCameraSettings(config, "camera_a"),
                screen::LoadCameraSettings(config, "camera_b")},
       options_(options),
-      solver_(s_.geometry, s_.solver),
       assembler_(s_.modules, !s_.geometry.lasers_b.empty(), !s_.geometry.lasers_a.empty(),
                  window_us_, static_cast<int64_t>(std::llround(s_.pairing_max_latency_s * 1e6))),
       modules_(static_cast<size_t>(s_.modules)),
       epoch_(static_cast<size_t>(s_.modules)),
       solve_plot_(static_cast<size_t>(std::min(s_.modules, kPlottedModules))),
       track_plot_(static_cast<size_t>(std::min(s_.modules, kPlottedModules))) {
-  for (auto& m : modules_) {
-    m.start = s_.start;
+  solvers_.reserve(modules_.size());
+  for (int k = 0; k < s_.modules; ++k) {
+    const displacement::ModuleGeometry& g = s_.module_geometry[k];
+    solvers_.emplace_back(g, s_.solver);
+    modules_[k].start = s_.module_start[k];
     if (s_.ekf_enabled)
-      m.ekf = std::make_unique<displacement::DisplacementEkf>(s_.geometry, s_.ekf);
+      modules_[k].ekf = std::make_unique<displacement::DisplacementEkf>(g, s_.ekf);
   }
   // Screen cameras: one per screen, told apart by their image source, each for a lit screen.
   if (cameras_[0] && cameras_[1] && cameras_[0]->source == cameras_[1]->source)
@@ -176,8 +178,8 @@ void EstimatorNode::OnImage(runtime::Context& ctx, const image_t& msg) {
   const ModuleState& state = modules_[msg.module];
   std::vector<Eigen::Vector2d> predicted(lasers.size());
   for (size_t i = 0; i < lasers.size(); ++i) {
-    if (!displacement::PredictSpot(s_.geometry, state.start, screen, static_cast<int>(i),
-                                   &predicted[i], nullptr))
+    if (!displacement::PredictSpot(s_.module_geometry[msg.module], state.start, screen,
+                                   static_cast<int>(i), &predicted[i], nullptr))
       predicted[i].setConstant(std::numeric_limits<double>::max());
   }
   if (!state.has_estimate && !predicted.empty()) {
@@ -214,7 +216,8 @@ void EstimatorNode::OnSpots(runtime::Context& ctx, const laser_spots_t& msg) {
   }
   displacement::Observation part;
   std::string error;
-  if (!convert::ToObservation(msg, s_.geometry, s_.solver.default_sigma_m, &part, &error)) {
+  if (!convert::ToObservation(msg, s_.module_geometry[msg.module], s_.solver.default_sigma_m, &part,
+                              &error)) {
     ctx.Reject("value", "module " + std::to_string(msg.module) + ": " + error);
     return;
   }
@@ -237,8 +240,8 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   // The first solve of each module starts from the configured start: its iterates are the
   // paper's Figure 6 (convergence.csv, convergence.png).
   const bool trace = convergence_csv_ && !m.traced;
-  const displacement::SolveSummary sum =
-      solver_.Solve(frame.observation, m.start, &estimate, trace ? &trace_ : nullptr);
+  const displacement::SolveSummary sum = solvers_[frame.module].Solve(
+      frame.observation, m.start, &estimate, trace ? &trace_ : nullptr);
   if (!Finite(estimate, sum.covariance)) {  // the solver never does this; nothing NaN leaves
     ctx.Reject("nan_result", "module " + std::to_string(frame.module) + " utime " +
                                  std::to_string(frame.utime) + ": non-finite solve");
@@ -270,7 +273,7 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
     m.has_estimate = true;
     m.failed_solves = 0;
   } else if (++m.failed_solves >= kMaxFailedSolves) {
-    m.start = s_.start;
+    m.start = s_.module_start[frame.module];
     m.has_estimate = false;
   }
   ctx.Publish(ctx.Channel("displacement"),

@@ -63,7 +63,7 @@ class EstimatorNode : public runtime::Node {
   int64_t window_us_;
   std::optional<screen::CameraSettings> cameras_[2];  // behind screen A, behind screen B
   runtime::Options options_;
-  displacement::Solver solver_;
+  std::vector<displacement::Solver> solvers_;  // one per module (its own geometry)
   displacement::FrameAssembler assembler_;
   std::vector<ModuleState> modules_;
   std::vector<displacement::Frame> ready_;

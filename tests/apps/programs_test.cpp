@@ -191,6 +191,55 @@ TEST(Programs, ScreenCameraImagesThroughTheEstimator) {
   EXPECT_LT(rmse.at("solve.psi"), 1e-3);
 }
 
+// A chain whose modules differ: module 1 is 80 m long and carries a distance meter, so its z is
+// measured (to about the meter's 1 mm), while module 0's stays at its prior.
+TEST(Programs, ModulesWithTheirOwnDistanceAndDistanceMeter) {
+  Dir d("modules");
+  std::ifstream est(Source("config/displacement_paper.ini"));
+  std::stringstream s;
+  s << est.rdbuf();
+  std::string text = s.str();
+  text.replace(text.find("modules = 1 "), 12, "modules = 2 ");
+  text +=
+      "\n[distance_meter]\nenabled = false\norigin_m = 0 0 0\ndirection = 0 0 1\n"
+      "[module_1]\nnominal_distance_m = 80\ndistance_meter = true\n";
+  WriteFile(d / "est.ini", text);
+  WriteFile(d / "scenario.ini",
+            "[scenario]\nestimator_config = est.ini\nduration_s = 5\nrate_hz = 10\nseed = 4\n"
+            "noise = uniform\nnoise_m = 0.001\nrange_noise_m = 0.001\n"
+            "[motion]\nbase = 0.1 1.02 100.3 0.001 0.002 0.003\n");
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
+                       (d / "sim.lcmlog") + "?mode=w'",
+                   &out),
+            0)
+      << out;
+  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
+                       (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "o.lcmlog") +
+                       "?mode=w' --results " + (d / "res"),
+                   &out),
+            0)
+      << out;
+  civnav::CsvReader poses(d / "res/poses.csv");
+  std::vector<std::string> f;
+  int rows[2] = {0, 0};
+  while (poses.Next(&f)) {
+    const int module = std::stoi(f[poses.Column("module")]);
+    const double z = std::stod(f[poses.Column("z_m")]);
+    const double sz = std::sqrt(std::stod(f[poses.Column("c22")]));
+    ++rows[module];
+    if (module == 1) {  // true z = 80.3: measured
+      EXPECT_NEAR(z, 80.3, 0.005);
+      EXPECT_LT(sz, 0.002);
+    } else {  // true z = 100.3: held near the prior at 100 with its 5 cm sigma
+      EXPECT_NEAR(sz, 0.05, 0.005);
+      EXPECT_NEAR(z, 100.0, 0.01);
+    }
+  }
+  EXPECT_EQ(rows[0], 51);
+  EXPECT_EQ(rows[1], 51);
+}
+
 // Appends raw bytes as an event of a log.
 void Append(lcm::LogFile* log, const std::string& channel, const std::vector<uint8_t>& bytes) {
   lcm::LogEvent ev{};

@@ -96,5 +96,37 @@ TEST(ConfigIo, DistanceMeterAndMountsAreRead) {
   EXPECT_DOUBLE_EQ(s.mounts[2].translation().z(), 0.5);
 }
 
+TEST(ConfigIo, ModulesMayHaveTheirOwnDistanceAndDistanceMeter) {
+  std::string t = Replace(PaperText(), "modules = 1 ", "modules = 3 ");
+  t += "\n[distance_meter]\nenabled = false\norigin_m = 0 0 0\ndirection = 0 0 1\n"
+       "[module_1]\nnominal_distance_m = 80\ndistance_meter = true\n";
+  const Config c = Config::FromString(t, "t.ini");
+  const EstimatorSettings s = LoadEstimatorSettings(c);
+  SkipCameras(c);
+  EXPECT_NO_THROW(c.CheckAllUsed());
+  ASSERT_EQ(s.module_geometry.size(), 3u);
+  EXPECT_FALSE(s.module_geometry[0].distance_meter.has_value());
+  EXPECT_TRUE(s.module_geometry[1].distance_meter.has_value());
+  EXPECT_FALSE(s.module_geometry[2].distance_meter.has_value());
+  EXPECT_DOUBLE_EQ(s.module_geometry[1].nominal_distance_m, 80.0);
+  EXPECT_DOUBLE_EQ(s.module_geometry[2].nominal_distance_m, 100.0);
+  EXPECT_DOUBLE_EQ(s.module_start[1][kZ], 80.0);
+  EXPECT_DOUBLE_EQ(s.module_start[0][kZ], 100.0);
+
+  const std::string base = Replace(PaperText(), "modules = 1 ", "modules = 3 ");
+  EXPECT_NE(
+      ErrorOf(base + "\n[module_1]\ndistance_meter = true\n")
+          .find("t.ini: [module_1] distance_meter: is true, but there is no [distance_meter]"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(base + "\n[module_1]\nnominal_distance_m = -3\n")
+                .find("t.ini: [module_1] nominal_distance_m:"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(base + "\n[module_3]\nnominal_distance_m = 90\n").find("module_3"),
+            std::string::npos);  // modules 0..2 only
+  EXPECT_NE(ErrorOf(base + "\n[module_0]\nnominal_distanc_m = 90\n")
+                .find("t.ini: [module_0] nominal_distanc_m: unknown key"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace civnav::displacement

@@ -1,6 +1,7 @@
 #include "civnav/displacement/config_io.h"
 
 #include <cmath>
+#include <optional>
 #include <string>
 
 namespace civnav::displacement {
@@ -39,6 +40,17 @@ std::vector<Laser> LoadLasers(const Config& c, const std::string& prefix) {
   return lasers;
 }
 
+// The [distance_meter] section, whether enabled or not (modules may opt in one by one).
+std::optional<DistanceMeter> LoadDistanceMeter(const Config& c) {
+  if (!c.HasSection("distance_meter")) return std::nullopt;
+  DistanceMeter m;
+  m.origin_m = Vec3(c, "distance_meter", "origin_m");
+  m.direction = Direction(c, "distance_meter");
+  if (m.direction.z() <= 1e-6)
+    c.Fail("distance_meter", "direction", "must point towards screen B (positive z component)");
+  return m;
+}
+
 }  // namespace
 
 ModuleGeometry LoadModuleGeometry(const Config& c) {
@@ -59,14 +71,9 @@ ModuleGeometry LoadModuleGeometry(const Config& c) {
       c.Fail("laser_b" + std::to_string(i), "direction",
              "must point towards screen A (negative z component)");
   }
-  if (c.HasSection("distance_meter") && c.GetBoolOr("distance_meter", "enabled", true)) {
-    DistanceMeter m;
-    m.origin_m = Vec3(c, "distance_meter", "origin_m");
-    m.direction = Direction(c, "distance_meter");
-    if (m.direction.z() <= 1e-6)
-      c.Fail("distance_meter", "direction", "must point towards screen B (positive z component)");
-    g.distance_meter = m;
-  }
+  if (const auto meter = LoadDistanceMeter(c);
+      meter && c.GetBoolOr("distance_meter", "enabled", true))
+    g.distance_meter = meter;
   std::string error;
   if (!g.IsValid(&error)) c.Fail("geometry", "", error);
   return g;
@@ -130,6 +137,36 @@ EstimatorSettings LoadEstimatorSettings(const Config& c) {
   }
   c.DeclareOptionalSection("chain");  // may be empty: every key in it was checked above
   s.reference_utime = c.GetIntOr("reference", "utime", 0, 0);
+
+  // Per-module overrides of the common geometry.
+  const auto meter = LoadDistanceMeter(c);
+  for (int k = 0; k < s.modules; ++k) {
+    const std::string section = "module_" + std::to_string(k);
+    ModuleGeometry g = s.geometry;
+    Vector6 start = s.start;
+    if (c.HasSection(section)) {
+      g.nominal_distance_m =
+          c.GetDoubleOr(section, "nominal_distance_m", g.nominal_distance_m, Bounds::Positive());
+      start[kZ] += g.nominal_distance_m - s.geometry.nominal_distance_m;
+      if (c.Has(section, "distance_meter")) {
+        if (c.GetBool(section, "distance_meter")) {
+          if (!meter)
+            c.Fail(section, "distance_meter", "is true, but there is no [distance_meter]");
+          g.distance_meter = meter;
+        } else {
+          g.distance_meter.reset();
+        }
+      }
+      std::string error;
+      if (!g.IsValid(&error)) c.Fail(section, "", error);
+      if (s.solver.z_prior_sigma_m == 0 && !g.distance_meter)
+        c.Fail(section, "distance_meter",
+               "this module has no distance meter, but [solver] z_prior_sigma_m = 0 leaves z "
+               "unobservable");
+    }
+    s.module_geometry.push_back(std::move(g));
+    s.module_start.push_back(start);
+  }
   return s;
 }
 

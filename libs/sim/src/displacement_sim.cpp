@@ -29,10 +29,13 @@ bool DisplacementScenario::IsValid(std::string* error) const {
   return true;
 }
 
-std::vector<SimFrame> SimulateDisplacement(const displacement::ModuleGeometry& geometry,
-                                           const DisplacementScenario& scenario) {
+std::vector<SimFrame> SimulateDisplacement(
+    const std::vector<displacement::ModuleGeometry>& geometries,
+    const DisplacementScenario& scenario) {
   std::string error;
   if (!scenario.IsValid(&error)) throw std::invalid_argument("scenario: " + error);
+  if (geometries.size() != 1 && static_cast<int>(geometries.size()) != scenario.modules)
+    throw std::invalid_argument("SimulateDisplacement: one geometry, or one per module");
   std::mt19937_64 rng(scenario.seed);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   std::normal_distribution<double> gauss(0.0, 1.0);
@@ -52,7 +55,8 @@ std::vector<SimFrame> SimulateDisplacement(const displacement::ModuleGeometry& g
       f.utime = utime;
       f.module = m;
       f.truth = scenario.motion[m].PoseAt(t);
-      const Observation exact = displacement::PredictAll(geometry, f.truth, sigma);
+      const Observation exact =
+          displacement::PredictAll(geometries[geometries.size() == 1 ? 0 : m], f.truth, sigma);
       for (const auto& s : exact.spots) {
         const bool drop = scenario.drop_probability > 0 && unit(rng) < scenario.drop_probability;
         auto noisy = s;

@@ -29,7 +29,9 @@ namespace civnav::displacement {
 
 struct EstimatorSettings {
   int modules = 1;
-  ModuleGeometry geometry;
+  ModuleGeometry geometry;                      ///< the common geometry ([geometry], lasers)
+  std::vector<ModuleGeometry> module_geometry;  ///< per module: the common one with [module_<k>]
+  std::vector<Vector6> module_start;            ///< per module: start, z at its nominal distance
   SolverOptions solver;
   Vector6 start = Vector6::Zero();
   double pairing_window_s = 0.02;

@@ -51,7 +51,9 @@ struct SimFrame {
 
 /// Frames in time order (all modules of an epoch share its utime). The spot sigma carried by each
 /// spot is the noise's standard deviation (a / sqrt(3) for uniform noise).
-std::vector<SimFrame> SimulateDisplacement(const displacement::ModuleGeometry& geometry,
-                                           const DisplacementScenario& scenario);
+/// `geometries`: one per module (or one for all).
+std::vector<SimFrame> SimulateDisplacement(
+    const std::vector<displacement::ModuleGeometry>& geometries,
+    const DisplacementScenario& scenario);
 
 }  // namespace civnav::sim
