@@ -12,3 +12,10 @@ if(TARGET civnav_lcmtypes_jar)
   get_property(jar TARGET civnav_lcmtypes_jar PROPERTY JAR_FILE)
   install(FILES ${jar} DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
 endif()
+
+# The jar holds every type, for lcm-spy and the other Java tools.
+if(TARGET civnav_lcmtypes_jar AND CIVNAV_BUILD_TESTS)
+  add_test(NAME lcmtypes.JarHoldsEveryType
+    COMMAND ${CMAKE_COMMAND} -DJAR_TOOL=${Java_JAR_EXECUTABLE} -DJAR=${jar}
+            "-DLCM_FILES=${CIVNAV_LCM_FILES}" -P ${PROJECT_SOURCE_DIR}/cmake/civnavCheckJar.cmake)
+endif()
