@@ -16,6 +16,7 @@
 #include <civnav/displacement_t.hpp>
 #include <civnav/laser_spots_t.hpp>
 
+#include "civnav/convert/displacement.h"
 #include "civnav/core/csv.h"
 
 namespace {
@@ -238,6 +239,43 @@ TEST(Programs, ModulesWithTheirOwnDistanceAndDistanceMeter) {
   }
   EXPECT_EQ(rows[0], 51);
   EXPECT_EQ(rows[1], 51);
+}
+
+void Append(lcm::LogFile* log, const std::string& channel, const std::vector<uint8_t>& bytes);
+
+// A structure that jumps (a settlement of 5 cm in y between two frames, far beyond the EKF's
+// gate): the per-frame solves follow at once; the EKF, which gates every spot after the jump,
+// starts again from the solves after a few frames instead of publishing a stale state.
+TEST(Programs, EkfRestartsAfterAJumpItCannotFollow) {
+  Dir d("jump");
+  const auto g = civnav::displacement::ModuleGeometry::Paper();
+  {
+    lcm::LogFile log(d / "jump.lcmlog", "w");
+    for (int k = 0; k < 40; ++k) {
+      civnav::displacement::Vector6 p;
+      p << 0.1, k < 20 ? 1.02 : 1.07, 100, 0.001, 0.002, 0.003;
+      const auto obs = civnav::displacement::PredictAll(g, p, 0.0);
+      const auto msg = civnav::convert::ToSpotsMessage(1000000 + 100000 * k, "s", 0, obs,
+                                                       civnav::convert::Screens::kBoth);
+      std::vector<uint8_t> b(msg.getEncodedSize());
+      msg.encode(b.data(), 0, static_cast<int>(b.size()));
+      Append(&log, "CIVNAV_SPOTS", b);
+    }
+  }
+  std::string out;
+  ASSERT_EQ(
+      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
+                 " --in 'file://" + (d / "jump.lcmlog") + "?speed=0' --out 'file://" +
+                 (d / "o.lcmlog") + "?mode=w' --results " + (d / "res"),
+             &out),
+      0)
+      << out;
+  EXPECT_NE(out.find("EKF re-initialised from the solve"), std::string::npos) << out;
+  civnav::CsvReader tracks(d / "res/tracks.csv");
+  std::vector<std::string> f;
+  double last_y = 0;
+  while (tracks.Next(&f)) last_y = std::stod(f[tracks.Column("y_m")]);
+  EXPECT_NEAR(last_y, 1.07, 1e-3);  // tracking the new position by the end
 }
 
 // Appends raw bytes as an event of a log.
