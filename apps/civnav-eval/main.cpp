@@ -1,6 +1,9 @@
 // civnav-eval: a recorded run and its ground truth -> report.md, CSV tables and PNG plots.
 //
-//   civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR
+//   civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR [--channels FILE]
+//
+// FILE: an INI with one section [channels] naming the channels when they are not the defaults
+// (keys truth, truth_chain, displacement, track, chain), checked as strictly as any config.
 //
 // This stream: displacement. Truth from GT_DISPLACEMENT / GT_CHAIN (civnav-sim), estimates
 // from CIVNAV_DISPLACEMENT (per-frame solves), CIVNAV_DISPLACEMENT_TRACK (EKF) and CIVNAV_CHAIN.
@@ -37,6 +40,27 @@ struct Estimate {
 };
 using Key = std::pair<int, int64_t>;  // module (or station), utime
 
+struct Channels {
+  std::string truth = "GT_DISPLACEMENT";
+  std::string truth_chain = "GT_CHAIN";
+  std::string displacement = "CIVNAV_DISPLACEMENT";
+  std::string track = "CIVNAV_DISPLACEMENT_TRACK";
+  std::string chain = "CIVNAV_CHAIN";
+};
+
+Channels LoadChannels(const std::string& path) {
+  Channels c;
+  if (path.empty()) return c;
+  const civnav::Config config = civnav::Config::FromFile(path);
+  c.truth = config.GetStringOr("channels", "truth", c.truth);
+  c.truth_chain = config.GetStringOr("channels", "truth_chain", c.truth_chain);
+  c.displacement = config.GetStringOr("channels", "displacement", c.displacement);
+  c.track = config.GetStringOr("channels", "track", c.track);
+  c.chain = config.GetStringOr("channels", "chain", c.chain);
+  config.CheckAllUsed();
+  return c;
+}
+
 struct Logs {
   std::map<Key, Vector6> truth, truth_chain;
   std::map<Key, Estimate> solve, ekf, chain;
@@ -48,18 +72,18 @@ bool Decode(const lcm::LogEvent* ev, T* msg) {
          civnav::runtime::Validate(*msg).empty();
 }
 
-void Read(const std::string& path, bool truth, Logs* logs, uint64_t* bad) {
+void Read(const std::string& path, bool truth, const Channels& ch, Logs* logs, uint64_t* bad) {
   lcm::LogFile log(path, "r");
   if (!log.good()) throw std::runtime_error("cannot read log '" + path + "'");
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
-    if (truth && ev->channel == "GT_DISPLACEMENT") {
+    if (truth && ev->channel == ch.truth) {
       civnav::displacement_t m;
       if (!Decode(ev, &m)) {
         ++*bad;
         continue;
       }
       logs->truth[{m.module, m.utime}] = civnav::convert::PoseOf(m);
-    } else if (truth && ev->channel == "GT_CHAIN") {
+    } else if (truth && ev->channel == ch.truth_chain) {
       civnav::chain_t m;
       if (!Decode(ev, &m)) {
         ++*bad;
@@ -70,17 +94,16 @@ void Read(const std::string& path, bool truth, Logs* logs, uint64_t* bad) {
         for (int i = 0; i < 6; ++i) p[i] = s.pose[i];
         logs->truth_chain[{s.station, m.utime}] = p;
       }
-    } else if (!truth && (ev->channel == "CIVNAV_DISPLACEMENT" ||
-                          ev->channel == "CIVNAV_DISPLACEMENT_TRACK")) {
+    } else if (!truth && (ev->channel == ch.displacement || ev->channel == ch.track)) {
       civnav::displacement_t m;
       if (!Decode(ev, &m)) {
         ++*bad;
         continue;
       }
-      auto& dst = ev->channel == "CIVNAV_DISPLACEMENT" ? logs->solve : logs->ekf;
+      auto& dst = ev->channel == ch.displacement ? logs->solve : logs->ekf;
       dst[{m.module, m.utime}] = {civnav::convert::PoseOf(m), civnav::convert::CovarianceOf(m),
                                   m.status};
-    } else if (!truth && ev->channel == "CIVNAV_CHAIN") {
+    } else if (!truth && ev->channel == ch.chain) {
       civnav::chain_t m;
       if (!Decode(ev, &m)) {
         ++*bad;
@@ -226,12 +249,13 @@ void PlotErrors(const Stats& a, const Stats* b, const std::string& title, const 
   civnav::plot::SavePng(fig, path);
 }
 
-int Run(const std::string& truth_path, const std::string& run_path, const std::string& out) {
+int Run(const std::string& truth_path, const std::string& run_path, const std::string& out,
+        const Channels& ch) {
   Logs logs;
   uint64_t bad = 0;
-  Read(truth_path, true, &logs, &bad);
-  Read(run_path, false, &logs, &bad);
-  if (logs.truth.empty()) throw std::runtime_error("no GT_DISPLACEMENT messages in " + truth_path);
+  Read(truth_path, true, ch, &logs, &bad);
+  Read(run_path, false, ch, &logs, &bad);
+  if (logs.truth.empty()) throw std::runtime_error("no " + ch.truth + " messages in " + truth_path);
   fs::create_directories(out);
   int64_t t0 = logs.truth.begin()->first.second;
   for (const auto& [key, pose] : logs.truth) t0 = std::min(t0, key.second);
@@ -264,9 +288,8 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
   }
 
   if (solve_all.n == 0 && ekf_all.n == 0)
-    throw std::runtime_error("no estimate in " + run_path +
-                             " matches the truth (channels CIVNAV_DISPLACEMENT and "
-                             "CIVNAV_DISPLACEMENT_TRACK, by module and utime)");
+    throw std::runtime_error("no estimate in " + run_path + " matches the truth (channels " +
+                             ch.displacement + " and " + ch.track + ", by module and utime)");
   // Chain: every station against the true chain.
   int stations = 0;
   for (const auto& [k, v] : logs.truth_chain) stations = std::max(stations, k.first + 1);
@@ -335,11 +358,14 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string truth, run, results;
+  std::string truth, run, results, channels;
   const std::string usage =
-      "Usage: civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR\n"
+      "Usage: civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR [--channels FILE]\n"
       "Scores a recorded run against the simulator's ground truth (GT_* channels) and writes\n"
-      "report.md, errors.csv, summary.csv, chain_summary.csv and PNG plots into DIR.\n";
+      "report.md, errors.csv, summary.csv, chain_summary.csv and PNG plots into DIR.\n"
+      "FILE: an INI whose [channels] section renames channels (keys truth, truth_chain,\n"
+      "displacement, track, chain; defaults GT_DISPLACEMENT, GT_CHAIN, CIVNAV_DISPLACEMENT,\n"
+      "CIVNAV_DISPLACEMENT_TRACK, CIVNAV_CHAIN).\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -350,10 +376,11 @@ int main(int argc, char** argv) {
       std::cout << "civnav-eval " << civnav::runtime::Version() << "\n";
       return 0;
     }
-    std::string* dst = a == "--truth"     ? &truth
-                       : a == "--run"     ? &run
-                       : a == "--results" ? &results
-                                          : nullptr;
+    std::string* dst = a == "--truth"      ? &truth
+                       : a == "--run"      ? &run
+                       : a == "--results"  ? &results
+                       : a == "--channels" ? &channels
+                                           : nullptr;
     if (dst == nullptr || i + 1 >= argc) {
       std::cerr << "civnav-eval: bad option '" << a << "'\n" << usage;
       return 2;
@@ -365,7 +392,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    return Run(truth, run, results);
+    return Run(truth, run, results, LoadChannels(channels));
+  } catch (const civnav::ConfigError& e) {
+    std::cerr << "civnav-eval: configuration error: " << e.what() << "\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "civnav-eval: " << e.what() << "\n";
     return 1;

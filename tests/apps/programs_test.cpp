@@ -106,6 +106,36 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
         "res/module0.png", "eval/report.md", "eval/errors_module0.png", "eval/chain_sigma.png"}) {
     EXPECT_TRUE(fs::exists(d / f)) << f;
   }
+  // Renamed channels: the estimator's [channels], and civnav-eval --channels with the same names.
+  WriteFile(d / "renamed.ini", "[channels]\ndisplacement = MY_SOLVES\n");
+  WriteFile(d / "est_renamed.ini", [&] {
+    std::ifstream in(d / "est.ini");
+    std::stringstream t;
+    t << in.rdbuf() << "\n[channels]\ndisplacement = MY_SOLVES\n";
+    return t.str();
+  }());
+  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est_renamed.ini") +
+                       " --in 'file://" + (d / "sim.lcmlog") + "?speed=0' --out 'file://" +
+                       (d / "renamed.lcmlog") + "?mode=w'",
+                   &out),
+            0)
+      << out;
+  ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
+                       (d / "renamed.lcmlog") + " --results " + (d / "eval2") + " --channels " +
+                       (d / "renamed.ini"),
+                   &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("603 solves"), std::string::npos) << out;
+  WriteFile(d / "typo.ini", "[channels]\ndisplacment = MY_SOLVES\n");
+  EXPECT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
+                       (d / "renamed.lcmlog") + " --results " + (d / "eval3") + " --channels " +
+                       (d / "typo.ini"),
+                   &out),
+            2)
+      << out;
+  EXPECT_NE(out.find("[channels] displacment: unknown key"), std::string::npos) << out;
+
   const auto rmse = ReadSummary(d / "eval/summary.csv");
   // +-1 mm uniform noise: x and y are determined to well under a millimetre per frame; psi to a
   // few mrad (two lasers 0.1 m apart); the EKF averages frames and does better on x.
