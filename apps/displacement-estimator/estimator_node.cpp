@@ -91,26 +91,7 @@ EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& optio
     config.Fail("camera_a", "", "no laser of station B hits screen A ([laser_b0] is missing)");
   if (cameras_[1] && s_.geometry.lasers_a.empty())
     config.Fail("camera_b", "", "no laser of station A hits screen B ([laser_a0] is missing)");
-  if (!options_.results_dir.empty()) {
-    namespace fs = std::filesystem;
-    fs::create_directories(options_.results_dir);
-    const fs::path dir(options_.results_dir);
-    poses_csv_ = std::make_unique<CsvWriter>((dir / "poses.csv").string(), PoseHeader());
-    if (s_.ekf_enabled)
-      tracks_csv_ = std::make_unique<CsvWriter>((dir / "tracks.csv").string(), PoseHeader());
-    std::vector<std::string> chain_header = {"utime", "station"};
-    for (const char* n : kPoseNames) chain_header.emplace_back(n);
-    for (const char* n : kPoseNames) chain_header.push_back(std::string("s") + n);
-    chain_csv_ = std::make_unique<CsvWriter>((dir / "chain.csv").string(), chain_header);
-    std::vector<std::string> conv_header = {"utime", "module", "iteration"};
-    for (const char* n : kPoseNames) conv_header.emplace_back(n);
-    convergence_csv_ = std::make_unique<CsvWriter>((dir / "convergence.csv").string(), conv_header);
-    displacement_csv_ = std::make_unique<CsvWriter>(
-        (dir / "displacement.csv").string(),
-        std::vector<std::string>{"utc", "utime", "station", "dx_mm", "dy_mm", "dz_mm",
-                                 "dtheta_mrad", "dphi_mrad", "dpsi_mrad", "sx_mm", "sy_mm", "sz_mm",
-                                 "stheta_mrad", "sphi_mrad", "spsi_mrad"});
-  }
+
 }
 
 void EstimatorNode::PlotSeries::Add(double t, double a, double b, double c) {
@@ -132,6 +113,25 @@ void EstimatorNode::PlotSeries::Add(double t, double a, double b, double c) {
 }
 
 void EstimatorNode::Start(runtime::Context& ctx) {
+  if (!options_.results_dir.empty()) {
+    // Created here, once the whole configuration has been checked (the runtime made the folder).
+    const std::filesystem::path dir(options_.results_dir);
+    poses_csv_ = std::make_unique<CsvWriter>((dir / "poses.csv").string(), PoseHeader());
+    if (s_.ekf_enabled)
+      tracks_csv_ = std::make_unique<CsvWriter>((dir / "tracks.csv").string(), PoseHeader());
+    std::vector<std::string> chain_header = {"utime", "station"};
+    for (const char* n : kPoseNames) chain_header.emplace_back(n);
+    for (const char* n : kPoseNames) chain_header.push_back(std::string("s") + n);
+    chain_csv_ = std::make_unique<CsvWriter>((dir / "chain.csv").string(), chain_header);
+    std::vector<std::string> conv_header = {"utime", "module", "iteration"};
+    for (const char* n : kPoseNames) conv_header.emplace_back(n);
+    convergence_csv_ = std::make_unique<CsvWriter>((dir / "convergence.csv").string(), conv_header);
+    displacement_csv_ = std::make_unique<CsvWriter>(
+        (dir / "displacement.csv").string(),
+        std::vector<std::string>{"utc", "utime", "station", "dx_mm", "dy_mm", "dz_mm",
+                                 "dtheta_mrad", "dphi_mrad", "dpsi_mrad", "sx_mm", "sy_mm", "sz_mm",
+                                 "stheta_mrad", "sphi_mrad", "spsi_mrad"});
+  }
   ctx.Subscribe<laser_spots_t>(ctx.Channel("spots"),
                                [this, &ctx](const laser_spots_t& m) { OnSpots(ctx, m); });
   if (cameras_[0] || cameras_[1])

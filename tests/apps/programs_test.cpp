@@ -442,13 +442,14 @@ TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
     WriteFile(d / "c.ini", t);
     EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "c.ini") +
                          " --in 'file:///nonexistent?speed=0' --out 'file://" + (d / "o.lcmlog") +
-                         "?mode=w'",
+                         "?mode=w' --results " + (d / "res"),
                      &out),
               2)
         << c.to;
     EXPECT_NE(out.find(d / "c.ini"), std::string::npos) << out;
     EXPECT_NE(out.find(c.expect), std::string::npos) << c.expect << " in: " << out;
     EXPECT_FALSE(fs::exists(d / "o.lcmlog")) << "LCM started before the config was validated";
+    EXPECT_FALSE(fs::exists(d / "res")) << "results written before the config was validated";
   }
   EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "missing.ini"), &out), 2);
   EXPECT_NE(out.find("missing.ini"), std::string::npos) << out;
