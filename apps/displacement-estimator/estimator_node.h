@@ -1,4 +1,5 @@
-// displacement-estimator's node: laser_spots_t in; per-frame solves, EKF tracks and the chain out.
+// displacement-estimator's node: laser_spots_t (or the screen cameras' image_t) in; per-frame
+// solves, EKF tracks and the chain out, and the result files.
 #pragma once
 
 #include <map>
@@ -15,6 +16,9 @@
 
 namespace civnav::apps {
 
+// Turns each module's spots into frames (pairing the screens), solves every frame, tracks each
+// module with an EKF, and composes the chain once per epoch in which every module was solved.
+// Everything it publishes or writes has passed a finiteness check.
 class EstimatorNode : public runtime::Node {
  public:
   EstimatorNode(const Config& config, const runtime::Options& options);
