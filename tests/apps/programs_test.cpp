@@ -50,6 +50,12 @@ int RunCmd(const std::string& cmd, std::string* output = nullptr) {
 
 std::string Source(const std::string& rel) { return std::string(CIVNAV_SOURCE_DIR) + "/" + rel; }
 
+// civnav-sim from d/scenario.ini into d/sim.lcmlog.
+std::string SimCmd(const Dir& d) {
+  return std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
+         (d / "sim.lcmlog") + "?mode=w'";
+}
+
 void WriteFile(const std::string& p, const std::string& text) { std::ofstream(p) << text; }
 
 // A short scenario: 3 modules, 20 s at 10 Hz, the paper's noise, screens split across hosts.
@@ -82,11 +88,7 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
   Dir d("pipeline");
   WriteScenario(d, true);
   std::string out;
-  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
-                       (d / "sim.lcmlog") + "?mode=w'",
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
   ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
                        (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
                        "?mode=w' --results " + (d / "res"),
@@ -196,11 +198,7 @@ TEST(Programs, ScreenCameraImagesThroughTheEstimator) {
                "estimator_config = " + Source("config/displacement_paper.ini"));
   WriteFile(d / "scenario.ini", text);
   std::string out;
-  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
-                       (d / "sim.lcmlog") + "?mode=w'",
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
   ASSERT_EQ(
       RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
                  " --in 'file://" + (d / "sim.lcmlog") + "?speed=0' --out 'file://" +
@@ -240,11 +238,7 @@ TEST(Programs, ModulesWithTheirOwnDistanceAndDistanceMeter) {
             "noise = uniform\nnoise_m = 0.001\nrange_noise_m = 0.001\n"
             "[motion]\nbase = 0.1 1.02 100.3 0.001 0.002 0.003\n");
   std::string out;
-  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
-                       (d / "sim.lcmlog") + "?mode=w'",
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
   ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
                        (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "o.lcmlog") +
                        "?mode=w' --results " + (d / "res"),
@@ -321,11 +315,7 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
   Dir d("bad");
   WriteScenario(d, false);
   std::string out;
-  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
-                       (d / "sim.lcmlog") + "?mode=w'",
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
   // Copy the log, spoiling one spots message in three ways every 50.
   int spoiled_corrupt = 0, spoiled_truncated = 0, spoiled_nan = 0, spoiled_sigma = 0, good = 0;
   {
