@@ -97,8 +97,7 @@ TEST(Chain, ComposeJacobiansMatchCentralDifferences) {
 // chained: the end station's error against its propagated covariance, over many runs.
 TEST(Chain, TenModuleMonteCarloNeesConsistent) {
   constexpr int kModules = 10, kRuns = 400;
-  constexpr double kA = 0.001;
-  const double sigma = kA / std::sqrt(3.0);
+  const double sigma = testing::kSigma;
   const ModuleGeometry g = ModuleGeometry::Paper();
   const SolverOptions o;
   const Solver solver(g, o);
@@ -123,7 +122,7 @@ TEST(Chain, TenModuleMonteCarloNeesConsistent) {
     for (int k = 0; k < kModules; ++k) {
       truth[k][kZ] = 100.0 + dz(rng);  // the prior is true of z
       Observation obs = PredictAll(g, truth[k], sigma);
-      testing::AddUniformNoise(kA, &rng, &obs);
+      testing::AddUniformNoise(testing::kA, &rng, &obs);
       const SolveSummary s = solver.Solve(obs, PaperStart(), &est[k]);
       ASSERT_EQ(s.status, SolveStatus::kConverged);
       cov[k] = s.covariance;

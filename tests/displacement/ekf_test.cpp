@@ -17,8 +17,8 @@ using testing::Chi2Quantile;
 using testing::PaperStart;
 using testing::PaperTruth;
 
-constexpr double kA = 0.001;
-const double kSigma = kA / std::sqrt(3.0);
+using testing::kA;
+using testing::kSigma;
 constexpr double kRateHz = 10.0;
 constexpr int kSteps = 1200;  // 120 s, about two periods
 constexpr double kQx = 2e-7;  // m^2/s: random walk covering the sinusoid's motion

@@ -16,8 +16,8 @@ using testing::Chi2Quantile;
 using testing::PaperStart;
 using testing::PaperTruth;
 
-constexpr double kA = 0.001;
-const double kSigma = kA / std::sqrt(3.0);  // sigma^2 = a^2 / 3
+using testing::kA;
+using testing::kSigma;
 constexpr int kFrames = 2000;
 const char* kNames[6] = {"x", "y", "z", "theta", "phi", "psi"};
 

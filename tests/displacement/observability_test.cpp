@@ -12,8 +12,8 @@ namespace {
 
 using testing::PaperTruth;
 
-constexpr double kA = 0.001;                // +-1 mm uniform noise
-const double kSigma = kA / std::sqrt(3.0);  // its standard deviation
+using testing::kA;
+using testing::kSigma;
 
 Vector6 Sigmas(const ModuleGeometry& g, const SolverOptions& o, int* rank = nullptr) {
   Matrix6 C;
