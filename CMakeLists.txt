@@ -30,6 +30,7 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(mrpt-config REQUIRED)
+find_package(mrpt-math REQUIRED)
 find_package(mrpt-poses REQUIRED)
 find_package(Threads REQUIRED)
 include(civnavLcm)      # civnav::lcm import target and civnav_lcm_generate()

@@ -1,8 +1,10 @@
 civnav_add_library(core
   SOURCES
+    src/chi2.cpp
     src/config.cpp
     src/csv.cpp
     src/log.cpp
     src/time.cpp
   PRIVATE_DEPS
-    mrpt::config)
+    mrpt::config
+    mrpt::math)
