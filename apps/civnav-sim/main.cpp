@@ -1,6 +1,8 @@
 // civnav-sim: a scenario INI -> an LCM log (or live LCM) of simulated sensor messages, with the
-// ground truth on GT_* channels. This stream: dual laser-vision modules (laser_spots_t on
-// CIVNAV_SPOTS, true poses as displacement_t on GT_DISPLACEMENT, the true chain on GT_CHAIN).
+// ground truth on GT_* channels. Each message is written at its own utime, the scenario clock, so
+// that a log replays at the scenario's pace; `--seed N` overrides [scenario] seed. This issue's
+// stream: dual laser-vision modules (laser_spots_t on CIVNAV_SPOTS, true poses as displacement_t on
+// GT_DISPLACEMENT, the true chain on GT_CHAIN).
 #include <filesystem>
 
 #include "civnav/convert/displacement.h"
@@ -172,7 +174,8 @@ int main(int argc, char** argv) {
        {"truth_chain", "GT_CHAIN", "out: chain_t, true station poses"},
        {"images", "CIVNAV_SCREEN_IMAGES",
         "out: image_t of the screen cameras ([scenario] output = images)"}},
-      false};
+      false,
+      {{"--seed", "N", "seed of the simulated noise, 0 .. 4294967295", "scenario", "seed"}}};
   return civnav::runtime::Main(argc, argv, spec,
                                [](const Config& c, const civnav::runtime::Options&) {
                                  return std::make_unique<SimNode>(c);

@@ -91,7 +91,6 @@ EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& optio
     config.Fail("camera_a", "", "no laser of station B hits screen A ([laser_b0] is missing)");
   if (cameras_[1] && s_.geometry.lasers_a.empty())
     config.Fail("camera_b", "", "no laser of station A hits screen B ([laser_a0] is missing)");
-
 }
 
 void EstimatorNode::PlotSeries::Add(double t, double a, double b, double c) {
@@ -197,11 +196,10 @@ void EstimatorNode::OnImage(runtime::Context& ctx, const image_t& msg) {
   }
   const auto assignment = screen::AssignSpots(predicted, detections, camera.gate_m);
   for (int d : assignment.unmatched_detections)
-    ctx.Reject("unassigned_spot", "module " + std::to_string(msg.module) + " camera '" +
-                                      msg.source + "': spot at pixel (" +
-                                      std::to_string(detections[d].px.x()) + ", " +
-                                      std::to_string(detections[d].px.y()) +
-                                      ") is not within gate_m of any laser's predicted spot");
+    ctx.Count("unassigned_spot", "module " + std::to_string(msg.module) + " camera '" + msg.source +
+                                     "': spot at pixel (" + std::to_string(detections[d].px.x()) +
+                                     ", " + std::to_string(detections[d].px.y()) +
+                                     ") is not within gate_m of any laser's predicted spot");
   displacement::Observation part;
   for (const auto& [laser, d] : assignment.pairs)
     part.spots.push_back({screen, laser, detections[d].uv_m, detections[d].sigma_m});
@@ -243,8 +241,8 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   const displacement::SolveSummary sum = solvers_[frame.module].Solve(
       frame.observation, m.start, &estimate, trace ? &trace_ : nullptr);
   if (!Finite(estimate, sum.covariance)) {  // the solver never does this; nothing NaN leaves
-    ctx.Reject("nan_result", "module " + std::to_string(frame.module) + " utime " +
-                                 std::to_string(frame.utime) + ": non-finite solve");
+    ctx.Count("nan_result", "module " + std::to_string(frame.module) + " utime " +
+                                std::to_string(frame.utime) + ": non-finite solve");
     return;
   }
   if (trace) {
@@ -259,11 +257,11 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   }
   for (int idx : sum.rejected_spot_indices) {
     const auto& spot = frame.observation.spots[idx];
-    ctx.Reject("gated_spot", "module " + std::to_string(frame.module) + " utime " +
-                                 std::to_string(frame.utime) + ": spot of laser " +
-                                 std::to_string(spot.laser) + " on screen " +
-                                 (spot.screen == displacement::Screen::kA ? "A" : "B") +
-                                 " failed the chi-square gate");
+    ctx.Count("gated_spot", "module " + std::to_string(frame.module) + " utime " +
+                                std::to_string(frame.utime) + ": spot of laser " +
+                                std::to_string(spot.laser) + " on screen " +
+                                (spot.screen == displacement::Screen::kA ? "A" : "B") +
+                                " failed the chi-square gate");
   }
   const bool usable = Usable(sum.status);
   // A failed solve reports its start as the estimate (never NaN). The next frame starts again
@@ -297,9 +295,9 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
     } else {
       const auto u = m.ekf->Update(frame.observation, frame.utime);
       if (u.spots_rejected > 0)
-        ctx.Reject("gated_spot", "module " + std::to_string(frame.module) + " utime " +
-                                     std::to_string(frame.utime) + ": EKF gated " +
-                                     std::to_string(u.spots_rejected) + " spots");
+        ctx.Count("gated_spot", "module " + std::to_string(frame.module) + " utime " +
+                                    std::to_string(frame.utime) + ": EKF gated " +
+                                    std::to_string(u.spots_rejected) + " spots");
       // An EKF that takes no spot for kMaxFailedUpdates frames while the solves converge has
       // lost the structure (a jump larger than its gate): start it again from the solve.
       m.failed_updates = u.accepted ? 0 : m.failed_updates + 1;

@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
        {"chain", "CIVNAV_CHAIN", "out: chain_t, stations relative to station 0"},
        {"images", "CIVNAV_SCREEN_IMAGES",
         "in: image_t from the screen cameras, when [camera_a]/[camera_b] are configured"}},
-      true};
+      true,
+      {}};
   return civnav::runtime::Main(
       argc, argv, spec, [](const civnav::Config& config, const civnav::runtime::Options& options) {
         return std::make_unique<civnav::apps::EstimatorNode>(config, options);

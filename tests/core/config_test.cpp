@@ -6,6 +6,7 @@
 #include <functional>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -537,6 +538,60 @@ TEST(ConfigTest, MoveKeepsBookkeeping) {
   a.GetInt("s", "a");
   Config b = std::move(a);
   EXPECT_EQ(ErrorOf([&] { b.CheckAllUsed(); }), "t.ini: [s] b: unknown key (typo?)");
+}
+
+TEST(ConfigResolvedTest, RecordsEveryKeyWithItsValueAndOrigin) {
+  const Config c = Parse("[s]\na = 2.5  # comment\nflag = yes\n");
+  EXPECT_DOUBLE_EQ(c.GetDouble("s", "a"), 2.5);
+  EXPECT_EQ(c.GetIntOr("s", "n", 7), 7);
+  EXPECT_TRUE(c.GetBool("s", "flag"));
+  EXPECT_EQ(c.GetDoublesOr("t", "v", {1, 0.5}, 2), (std::vector<double>{1, 0.5}));
+  EXPECT_EQ(c.GetChoiceOr("s", "mode", "fast", {"fast", "slow"}), "fast");
+  EXPECT_EQ(c.GetDoubleOr("s", "a", 9), 2.5);  // a second read changes nothing
+  const auto r = c.Resolved();
+  ASSERT_EQ(r.size(), 5u);
+  auto same = [](const Config::ResolvedKey& k, const std::string& sec, const std::string& key,
+                 const std::string& value, const std::string& origin) {
+    return k.section == sec && k.key == key && k.value == value && k.origin == origin &&
+           k.replaced.empty();
+  };
+  EXPECT_TRUE(same(r[0], "s", "a", "2.5", "line 2"));
+  EXPECT_TRUE(same(r[1], "s", "n", "7", "default"));
+  EXPECT_TRUE(same(r[2], "s", "flag", "yes", "line 3"));
+  EXPECT_TRUE(same(r[3], "t", "v", "1 0.5", "default"));
+  EXPECT_TRUE(same(r[4], "s", "mode", "fast", "default"));
+}
+
+TEST(ConfigOverrideTest, ReplacesTheFileValueAndCountsAsUsed) {
+  Config c = Parse("[scenario]\nseed = 1\n");
+  c.Override("scenario", "seed", "42", "--seed");
+  EXPECT_EQ(c.GetIntOr("scenario", "seed", 1, 0), 42);
+  EXPECT_NO_THROW(c.CheckAllUsed());
+  const auto r = c.Resolved();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].value, "42");
+  EXPECT_EQ(r[0].origin, "--seed");
+  EXPECT_EQ(r[0].replaced, "line 2");
+}
+
+TEST(ConfigOverrideTest, AddsAKeyTheFileLacksAndIsParsedStrictly) {
+  Config c = Parse("[other]\nx = 1\n");
+  c.Override("scenario", "seed", "4x", "--seed");
+  EXPECT_TRUE(c.Has("scenario", "seed"));
+  EXPECT_EQ(c.Line("scenario", "seed"), 0);
+  // The error names the option, not the file.
+  EXPECT_EQ(ErrorOf([&] { c.GetIntOr("scenario", "seed", 1); }),
+            "--seed: [scenario] seed: \"4x\" is not an integer");
+  EXPECT_EQ(ErrorOf([&] { c.Fail("scenario", "seed", "too large"); }),
+            "--seed: [scenario] seed: too large");
+}
+
+TEST(ConfigOverrideTest, AnOverrideNobodyReadsIsAnError) {
+  Config c = Parse("[s]\nx = 1\n");
+  c.Override("scenario", "seed", "3", "--seed");
+  EXPECT_EQ(c.GetIntOr("s", "x", 0), 1);
+  EXPECT_EQ(ErrorOf([&] { c.CheckAllUsed(); }),
+            "--seed: [scenario] seed: set on the command line but never read by the program");
 }
 
 }  // namespace

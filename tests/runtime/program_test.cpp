@@ -2,6 +2,8 @@
 // NaN-carrying and time-reversed messages is processed to its end, the bad ones counted by kind.
 #include "civnav/runtime/program.h"
 
+#include "runtime_test_util.h"
+
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
@@ -12,45 +14,12 @@
 namespace civnav::runtime {
 namespace {
 
+using testing::Append;
+using testing::Encode;
+using testing::Spots;
+using testing::TempDir;
+using testing::WriteFile;
 namespace fs = std::filesystem;
-
-fs::path TempDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("civnav_runtime_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-void WriteFile(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
-
-laser_spots_t Spots(int64_t utime, const std::string& source) {
-  laser_spots_t m{};
-  m.utime = utime;
-  m.source = source;
-  m.module = 0;
-  m.n_spots = 1;
-  m.spots.resize(1);
-  m.spots[0].screen = laser_spot_t::SCREEN_B;
-  m.n_distances = 0;
-  return m;
-}
-
-void Append(lcm::LogFile* log, const std::string& channel, std::vector<uint8_t> bytes,
-            int64_t timestamp) {
-  lcm::LogEvent ev{};
-  ev.timestamp = timestamp;
-  ev.channel = channel;
-  ev.datalen = static_cast<int32_t>(bytes.size());
-  ev.data = bytes.data();
-  ASSERT_EQ(log->writeEvent(&ev), 0);
-}
-
-std::vector<uint8_t> Encode(const laser_spots_t& m) {
-  std::vector<uint8_t> b(m.getEncodedSize());
-  m.encode(b.data(), 0, static_cast<int>(b.size()));
-  return b;
-}
 
 // Echoes every spot message as a displacement_t carrying its utime.
 Counters g_counters;
@@ -74,15 +43,11 @@ class EchoNode : public Node {
 };
 
 const ProgramSpec kSpec{
-    "echo", "test echo", {{"spots", "SPOTS", "in"}, {"out", "OUT", "out"}}, true};
+    "echo", "test echo", {{"spots", "SPOTS", "in"}, {"out", "OUT", "out"}}, true, {}};
 
 int RunMain(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  std::vector<std::string> storage = args;
-  storage.insert(storage.begin(), "echo");
-  for (auto& s : storage) argv.push_back(s.data());
-  return Main(static_cast<int>(argv.size()), argv.data(), kSpec,
-              [](const Config&, const Options&) { return std::make_unique<EchoNode>(); });
+  return testing::RunMain(
+      kSpec, [](const Config&, const Options&) { return std::make_unique<EchoNode>(); }, args);
 }
 
 TEST(Program, ProcessesBadLogToTheEndCountingRejections) {
@@ -119,15 +84,22 @@ TEST(Program, ProcessesBadLogToTheEndCountingRejections) {
   EXPECT_EQ(g_counters.rejected.at("undecodable"), 2u);
   EXPECT_EQ(g_counters.rejected.at("nan"), 1u);
   EXPECT_EQ(g_counters.rejected.at("backwards"), 1u);
-  EXPECT_EQ(g_counters.rejected.at("unpublishable"), 1u);
+  EXPECT_EQ(g_counters.accepted, 4u);
+  EXPECT_EQ(g_counters.in, g_counters.accepted + g_counters.rejected_total());
+  // The NaN echo is an outbound failure, apart from the inbound rejections.
+  EXPECT_EQ(g_counters.unsent.at("unpublishable"), 1u);
+  EXPECT_EQ(g_counters.rejected.count("unpublishable"), 0u);
   EXPECT_TRUE(fs::is_directory(dir / "res" / "sub"));
 
   // The output log holds exactly the four echoes, on the configured channel, no NaN.
   lcm::LogFile out((dir / "out.lcmlog").string(), "r");
   ASSERT_TRUE(out.good());
   int n = 0;
+  // Each echo carries the event time of the input event that produced it.
+  const std::vector<int64_t> event_times = {1, 5, 7, 8};
   while (const lcm::LogEvent* ev = out.readNextEvent()) {
     EXPECT_EQ(ev->channel, "OUT2");
+    if (n < 4) EXPECT_EQ(ev->timestamp, event_times[n]);
     displacement_t d;
     ASSERT_GT(d.decode(ev->data, 0, ev->datalen), 0);
     EXPECT_EQ(Validate(d), "");
@@ -177,8 +149,16 @@ TEST(Program, SummaryLineListsRejectionsByKind) {
   c.out = 7;
   c.rejected["nan"] = 2;
   c.rejected["backwards"] = 1;
-  EXPECT_EQ(c.Summary("p"), "p: in 10, out 7, rejected 3 (backwards 1, nan 2)");
-  EXPECT_EQ(Counters{}.Summary("q"), "q: in 0, out 0, rejected 0");
+  c.accepted = 7;
+  EXPECT_EQ(c.Summary("p"),
+            "p: in 10, out 7, rejected 3 (backwards 1, nan 2), accepted 7, unsent 0");
+  c.unsent["publish_failed"] = 2;
+  c.counted["gated_spot"] = 5;
+  c.fields.emplace_back("filter_cpu_s", "0.41");
+  EXPECT_EQ(c.Summary("p"),
+            "p: in 10, out 7, rejected 3 (backwards 1, nan 2), accepted 7, unsent 2 "
+            "(publish_failed 2), counted (gated_spot 5), filter_cpu_s=0.41");
+  EXPECT_EQ(Counters{}.Summary("q"), "q: in 0, out 0, rejected 0, accepted 0, unsent 0");
 }
 
 }  // namespace

@@ -112,6 +112,14 @@ NumberError ParseDoubleStrict(const std::string& token, double* out) {
   return NumberError::kNone;
 }
 
+std::string FormatDoubles(const std::vector<double>& v) {
+  std::string s;
+  for (double x : v) {
+    s += (s.empty() ? "" : " ") + FormatDouble(x);
+  }
+  return s;
+}
+
 std::string NumberMessage(NumberError e, const std::string& token) {
   switch (e) {
     case NumberError::kSyntax:
@@ -180,8 +188,11 @@ struct Config::Impl {
   struct Entry {
     std::string key;  // as spelled
     size_t section;   // index into sections
-    int line;
+    int line;         // 0 for a key that only an override set
     bool used = false;
+    bool overridden = false;
+    std::string override_value;
+    std::string override_origin;
   };
   struct Section {
     std::string name;  // as first spelled
@@ -203,10 +214,33 @@ struct Config::Impl {
   std::vector<Item> items;
   mutable std::mutex mu;
   std::set<std::string> optional;  // lower-case names
+  std::vector<ResolvedKey> resolved;
+  std::map<std::pair<std::string, std::string>, size_t> resolved_index;  // lower-case names
 
+  // An error about an overridden key names the override's origin instead of the file.
   [[noreturn]] void Fail(const std::string& section, const std::string& key,
                          const std::string& what) const {
+    const auto e = entry_index.find({Lower(section), Lower(key)});
+    if (e != entry_index.end() && entries[e->second].overridden) {
+      throw ConfigError(entries[e->second].override_origin, section, key, what);
+    }
     throw ConfigError(name, section, key, what);
+  }
+
+  // Records the first resolution of a key (mu held).
+  void Record(const std::string& section, const std::string& key, const std::string& value,
+              const std::string& origin, const std::string& replaced) {
+    const auto [it, inserted] =
+        resolved_index.emplace(std::make_pair(Lower(section), Lower(key)), resolved.size());
+    if (inserted) {
+      resolved.push_back(ResolvedKey{section, key, value, origin, replaced});
+    }
+  }
+
+  // A getter fell back to its default (the key is absent).
+  void Default(const std::string& section, const std::string& key, const std::string& value) {
+    std::lock_guard<std::mutex> lock(mu);
+    Record(section, key, value, "default", "");
   }
   [[noreturn]] void FailLine(int line, const std::string& what) const {
     throw ConfigError(name, "", "", "line " + std::to_string(line) + ": " + what);
@@ -228,8 +262,17 @@ struct Config::Impl {
     if (e == entry_index.end()) {
       return false;
     }
-    entries[e->second].used = true;
-    *value = StripComment(ini.read_string(section, key, ""));
+    Entry& entry = entries[e->second];
+    entry.used = true;
+    const std::string& sec = sections[entry.section].name;
+    const std::string line = entry.line > 0 ? "line " + std::to_string(entry.line) : "";
+    if (entry.overridden) {
+      *value = Trim(entry.override_value);
+      Record(sec, entry.key, *value, entry.override_origin, line);
+    } else {
+      *value = StripComment(ini.read_string(section, key, ""));
+      Record(sec, entry.key, *value, line, "");
+    }
     return true;
   }
 
@@ -464,7 +507,7 @@ void Config::Impl::Scan(const std::string& text_in) {
            "repeated key (lines " + std::to_string(entries[it->second].line) + " and " +
                std::to_string(first_line) + ")");
     }
-    entries.push_back(Entry{key, current, first_line});
+    entries.push_back(Entry{key, current, first_line, false, false, "", ""});
     sections[current].entries.push_back(it->second);
     items.push_back(Item{false, it->second});
   }
@@ -589,6 +632,7 @@ double Config::GetDoubleOr(const std::string& section, const std::string& key, d
                            const Bounds& b) const {
   std::string v;
   if (!impl_->Raw(section, key, &v)) {
+    impl_->Default(section, key, FormatDouble(fallback));
     return fallback;
   }
   return impl_->ParseDouble(section, key, v, b);
@@ -603,6 +647,7 @@ int64_t Config::GetIntOr(const std::string& section, const std::string& key, int
                          int64_t min, int64_t max) const {
   std::string v;
   if (!impl_->Raw(section, key, &v)) {
+    impl_->Default(section, key, std::to_string(fallback));
     return fallback;
   }
   return impl_->ParseInt(section, key, v, min, max);
@@ -615,6 +660,7 @@ bool Config::GetBool(const std::string& section, const std::string& key) const {
 bool Config::GetBoolOr(const std::string& section, const std::string& key, bool fallback) const {
   std::string v;
   if (!impl_->Raw(section, key, &v)) {
+    impl_->Default(section, key, fallback ? "true" : "false");
     return fallback;
   }
   return impl_->ParseBool(section, key, v);
@@ -632,6 +678,7 @@ std::string Config::GetStringOr(const std::string& section, const std::string& k
                                 const std::string& fallback) const {
   std::string v;
   if (!impl_->Raw(section, key, &v)) {
+    impl_->Default(section, key, fallback);
     return fallback;
   }
   if (v.empty()) {
@@ -650,6 +697,7 @@ std::string Config::GetChoiceOr(const std::string& section, const std::string& k
                                 const std::vector<std::string>& allowed) const {
   std::string v;
   if (!impl_->Raw(section, key, &v)) {
+    impl_->Default(section, key, fallback);
     return fallback;
   }
   return impl_->ParseChoice(section, key, v, allowed);
@@ -665,6 +713,7 @@ std::vector<double> Config::GetDoublesOr(const std::string& section, const std::
                                          const Bounds& b) const {
   std::string v;
   if (!impl_->Raw(section, key, &v)) {
+    impl_->Default(section, key, FormatDoubles(fallback));
     return fallback;
   }
   return impl_->ParseDoubles(section, key, v, count, b);
@@ -680,6 +729,34 @@ void Config::DeclareOptionalSection(const std::string& section) const {
   impl_->optional.insert(Lower(section));
 }
 
+void Config::Override(const std::string& section, const std::string& key, const std::string& value,
+                      const std::string& origin) {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  Impl& m = *impl_;
+  const std::string ls = Lower(section);
+  auto s = m.section_index.find(ls);
+  if (s == m.section_index.end()) {
+    s = m.section_index.emplace(ls, m.sections.size()).first;
+    m.sections.push_back(Impl::Section{section, 0, false, {}});
+  }
+  auto e = m.entry_index.find({ls, Lower(key)});
+  if (e == m.entry_index.end()) {
+    e = m.entry_index.emplace(std::make_pair(ls, Lower(key)), m.entries.size()).first;
+    m.entries.push_back(Impl::Entry{key, s->second, 0, false, false, "", ""});
+    m.sections[s->second].entries.push_back(e->second);
+    m.items.push_back(Impl::Item{false, e->second});
+  }
+  Impl::Entry& entry = m.entries[e->second];
+  entry.overridden = true;
+  entry.override_value = value;
+  entry.override_origin = origin;
+}
+
+std::vector<Config::ResolvedKey> Config::Resolved() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  return impl_->resolved;
+}
+
 void Config::CheckAllUsed() const {
   std::lock_guard<std::mutex> lock(impl_->mu);
   const Impl& m = *impl_;
@@ -693,6 +770,10 @@ void Config::CheckAllUsed() const {
     }
     const auto& e = m.entries[item.index];
     const auto& s = m.sections[e.section];
+    if (e.overridden && !e.used) {
+      throw ConfigError(e.override_origin, s.name, e.key,
+                        "set on the command line but never read by the program");
+    }
     if (e.used || m.optional.count(Lower(s.name)) != 0) {
       continue;
     }

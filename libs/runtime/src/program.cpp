@@ -1,12 +1,20 @@
 #include "civnav/runtime/program.h"
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
+#include <thread>
+
+#include "civnav/core/time.h"
 
 namespace civnav::runtime {
 namespace {
@@ -25,35 +33,99 @@ void InstallSignalHandlers() {
 
 constexpr int kPollMillis = 100;
 
-}  // namespace
+// "kind n, kind n" of a count map.
+std::string Kinds(const std::map<std::string, uint64_t>& counts) {
+  std::string s;
+  for (const auto& [kind, count] : counts) {
+    s += (s.empty() ? "" : ", ") + kind + " " + std::to_string(count);
+  }
+  return s;
+}
 
-const char* Version() { return CIVNAV_VERSION; }
-
-uint64_t Counters::rejected_total() const {
+uint64_t Total(const std::map<std::string, uint64_t>& counts) {
   uint64_t n = 0;
-  for (const auto& [kind, count] : rejected) n += count;
+  for (const auto& [kind, count] : counts) n += count;
   return n;
 }
 
+// FNV-1a, 64 bits.
+uint64_t Hash(const void* data, size_t size) {
+  uint64_t h = 14695981039346656037ull;
+  const auto* p = static_cast<const uint8_t*>(data);
+  for (size_t i = 0; i < size; ++i) {
+    h ^= p[i];
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+// A word safe in a shell command line, single-quoted when it needs to be.
+std::string ShellQuote(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                        "0123456789_-./=:,+@%") == std::string::npos)
+    return s;
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// An LCM URL split at its '?' into the part before and its options (a=b&c=d).
+struct Url {
+  std::string base;
+  std::map<std::string, std::string> options;
+};
+Url SplitUrl(const std::string& url) {
+  Url u;
+  const auto q = url.find('?');
+  u.base = url.substr(0, q);
+  if (q == std::string::npos) return u;
+  std::stringstream s(url.substr(q + 1));
+  std::string item;
+  while (std::getline(s, item, '&')) {
+    const auto eq = item.find('=');
+    u.options[item.substr(0, eq)] = eq == std::string::npos ? "" : item.substr(eq + 1);
+  }
+  return u;
+}
+
+bool IsFileUrl(const std::string& url) { return url.rfind("file://", 0) == 0; }
+
+// The start-up failure of a program: a message to stderr and exit status 2.
+struct StartupError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace
+
+RuntimeSettings LoadRuntimeSettings(const Config& config) {
+  RuntimeSettings r;
+  r.max_jump_s = config.GetDoubleOr("runtime", "max_jump_s", r.max_jump_s, Bounds::Positive());
+  r.duplicate_window = static_cast<int>(
+      config.GetIntOr("runtime", "duplicate_window", r.duplicate_window, 0, 65536));
+  return r;
+}
+
+uint64_t Counters::rejected_total() const { return Total(rejected); }
+uint64_t Counters::unsent_total() const { return Total(unsent); }
+
 std::string Counters::Summary(const std::string& program) const {
   std::ostringstream s;
+  // "in, out, rejected" first, as before accepted and unsent were shown.
   s << program << ": in " << in << ", out " << out << ", rejected " << rejected_total();
-  if (!rejected.empty()) {
-    s << " (";
-    bool first = true;
-    for (const auto& [kind, count] : rejected) {
-      s << (first ? "" : ", ") << kind << " " << count;
-      first = false;
-    }
-    s << ")";
-  }
+  if (!rejected.empty()) s << " (" << Kinds(rejected) << ")";
+  s << ", accepted " << accepted << ", unsent " << unsent_total();
+  if (!unsent.empty()) s << " (" << Kinds(unsent) << ")";
+  if (!counted.empty()) s << ", counted (" << Kinds(counted) << ")";
+  for (const auto& [key, value] : fields) s << ", " << key << "=" << value;
   return s.str();
 }
 
 std::string HelpText(const ProgramSpec& spec) {
   std::ostringstream s;
   s << "Usage: " << spec.name << " --config FILE" << (spec.reads_input ? " [--in URL]" : "")
-    << " [--out URL] [--results DIR] [--log-level L]\n"
+    << " [--out URL] [--results DIR] [--log-level L]";
+  for (const auto& o : spec.options) s << " [" << o.name << " " << o.value_name << "]";
+  s << "\n"
     << "       " << spec.name << " --help | --version\n\n"
     << spec.purpose << "\n\n"
     << "Options:\n"
@@ -61,10 +133,25 @@ std::string HelpText(const ProgramSpec& spec) {
   if (spec.reads_input)
     s << "  --in URL          LCM URL to read, e.g. 'file://run.lcmlog?speed=0' (default: LCM's\n"
          "                    default URL, LCM_DEFAULT_URL or UDP multicast)\n";
-  s << "  --out URL         LCM URL to write, e.g. 'file://out.lcmlog?mode=w' (default: LCM's)\n"
-    << "  --results DIR     write result files (CSV, PNG) into DIR, created when missing\n"
+  s << "  --out URL         LCM URL to write, e.g. 'file://out.lcmlog?mode=w' (default: LCM's);\n"
+    << "                    a file:// log gets the event times of the input (or the scenario)\n"
+    << "  --results DIR     write result files (CSV, PNG, provenance.ini) into DIR, created when\n"
+    << "                    missing\n"
     << "  --log-level L     error, warn, info (default) or debug\n"
     << "  --help, --version\n";
+  if (!spec.options.empty()) {
+    s << "\nProgram options:\n";
+    for (const auto& o : spec.options) {
+      std::string head = "  " + o.name + " " + o.value_name;
+      head.resize(std::max<size_t>(head.size() + 1, 20), ' ');
+      s << head << o.help;
+      if (!o.section.empty()) s << " (overrides [" << o.section << "] " << o.key << ")";
+      s << "\n";
+    }
+  }
+  s << "\nRuntime keys (optional, in the [runtime] section):\n"
+    << "  max_jump_s = 86400      a utime further ahead of its channel and source is a `jump`\n"
+    << "  duplicate_window = 256  recent messages per channel checked for byte-identical repeats\n";
   if (!spec.channels.empty()) {
     s << "\nChannels (names configurable in the [channels] section):\n";
     for (const auto& c : spec.channels) {
@@ -77,6 +164,7 @@ std::string HelpText(const ProgramSpec& spec) {
 bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* options, bool* exit_now,
                   std::string* error) {
   *exit_now = false;
+  options->command_line.assign(argv, argv + argc);
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--help" || arg == "-h") {
@@ -109,6 +197,17 @@ bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* optio
       target = &options->results_dir;
     else if (name == "--log-level")
       target = &value;
+    bool program_option = false;
+    for (const auto& o : spec.options) {
+      if (o.name == name) {
+        if (options->values.count(name) != 0) {
+          *error = "option " + name + " given twice";
+          return false;
+        }
+        target = &options->values[name];
+        program_option = true;
+      }
+    }
     if (target == nullptr) {
       *error = "unknown option '" + arg + "' (see --help)";
       return false;
@@ -124,7 +223,7 @@ bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* optio
       *error = "option " + name + " needs a non-empty value";
       return false;
     }
-    if (name == "--log-level") {
+    if (name == "--log-level" && !program_option) {
       try {
         options->log_level = ParseLogLevel(value);
       } catch (const std::exception& e) {
@@ -142,18 +241,119 @@ bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* optio
   return true;
 }
 
+std::string ProvenanceText(const ProgramSpec& spec, const Options& options, const Config* config,
+                           const std::string& start_utc, const std::string& end_utc,
+                           int exit_status, const std::string& summary) {
+  std::ostringstream s;
+  std::string command;
+  for (const auto& a : options.command_line)
+    command += (command.empty() ? "" : " ") + ShellQuote(a);
+  std::error_code ec;
+  const auto cwd = std::filesystem::current_path(ec);
+  s << "; What produced the files in this folder, written by the civnav runtime.\n"
+    << "[provenance]\n"
+    << "program = " << spec.name << "\n"
+    << "version = " << Version() << "\n"
+    << "command = " << command << "\n"
+    << "working_directory = " << (ec ? std::string("?") : cwd.string()) << "\n"
+    << "config = " << options.config_path << "\n"
+    << "start_utc = " << start_utc << "\n"
+    << "end_utc = " << (end_utc.empty() ? "running" : end_utc) << "\n";
+  if (!end_utc.empty())
+    s << "exit_status = " << exit_status << "\n"
+      << "summary = " << summary << "\n";
+  if (config == nullptr) return s.str();
+  s << "\n; The configuration as resolved: every key read, with the value in effect and its "
+       "origin\n"
+    << "; (a line of " << config->name() << ", the program's default, or a program option).\n";
+  const auto resolved = config->Resolved();
+  std::vector<std::string> sections;  // in order of first resolution
+  for (const auto& r : resolved) {
+    bool known = false;
+    for (const auto& sec : sections) known = known || sec == r.section;
+    if (!known) sections.push_back(r.section);
+  }
+  for (const auto& sec : sections) {
+    s << "\n[" << (sec.empty() ? "(top level)" : sec) << "]\n";
+    for (const auto& r : resolved) {
+      if (r.section != sec) continue;
+      s << r.key << " = " << r.value << "  ; " << r.origin;
+      if (!r.replaced.empty()) s << " (overrides " << r.replaced << ")";
+      s << "\n";
+    }
+  }
+  return s.str();
+}
+
+// ---------------------------------------------------------------------------------------------
 Context::Context(const ProgramSpec& spec, const Options& options,
-                 std::map<std::string, std::string> channels, lcm::LCM* in, lcm::LCM* out)
-    : spec_(spec), options_(options), channels_(std::move(channels)), in_(in), out_(out) {}
+                 std::map<std::string, std::string> channels, lcm::LCM* in, lcm::LCM* out,
+                 lcm::LogFile* out_log, RuntimeSettings settings)
+    : spec_(spec),
+      options_(options),
+      channels_(std::move(channels)),
+      in_(in),
+      out_(out),
+      out_log_(out_log),
+      settings_(settings) {}
+
+Context::MessageScope::MessageScope(Context* ctx, int64_t event_utime) : ctx_(ctx) {
+  ++ctx_->counters_.in;
+  ctx_->in_message_ = true;
+  ctx_->message_rejected_ = false;
+  ctx_->event_utime_ = event_utime;
+  ctx_->have_event_ = true;
+}
+
+Context::MessageScope::~MessageScope() {
+  if (!ctx_->message_rejected_) ++ctx_->counters_.accepted;
+  ctx_->in_message_ = false;
+}
+
+void Context::Tally(std::map<std::string, uint64_t>* counts, const std::string& kind,
+                    const std::string& what, const std::string& detail, LogLevel first_level) {
+  const uint64_t n = ++(*counts)[kind];
+  if (n == 1) {
+    Log(first_level, spec_.name + ": " + what + " (" + kind + "): " + detail +
+                         " (further ones of this kind are counted, shown at debug level)");
+  } else {
+    LogDebug(spec_.name + ": " + what + " (" + kind + "): " + detail);
+  }
+}
 
 void Context::Reject(const std::string& kind, const std::string& detail) {
-  const uint64_t n = ++counters_.rejected[kind];
-  if (n == 1) {
-    LogWarn(spec_.name + ": rejected (" + kind + "): " + detail +
-            " (further rejections of this kind are counted, shown at debug level)");
-  } else {
-    LogDebug(spec_.name + ": rejected (" + kind + "): " + detail);
+  if (!in_message_ || message_rejected_) {
+    Count(kind, detail);
+    return;
   }
+  message_rejected_ = true;
+  Tally(&counters_.rejected, kind, "rejected", detail, LogLevel::kWarn);
+}
+
+void Context::Count(const std::string& kind, const std::string& detail) {
+  Tally(&counters_.counted, kind, "counted", detail, LogLevel::kInfo);
+}
+
+void Context::SetSummaryField(const std::string& key, const std::string& value) {
+  if (key.empty() ||
+      key.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos)
+    throw std::invalid_argument("summary field key '" + key + "' is not lower_case_with_digits");
+  if (value.empty() || value.find_first_of(" \t\r\n,") != std::string::npos)
+    throw std::invalid_argument("summary field " + key + ": value '" + value +
+                                "' is empty or holds whitespace or a comma");
+  for (auto& [k, v] : counters_.fields) {
+    if (k == key) {
+      v = value;
+      return;
+    }
+  }
+  counters_.fields.emplace_back(key, value);
+}
+
+void Context::SetSummaryField(const std::string& key, double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3g", value);
+  SetSummaryField(key, std::string(buf));
 }
 
 const std::string& Context::Channel(const std::string& key) const {
@@ -163,20 +363,202 @@ const std::string& Context::Channel(const std::string& key) const {
   return it->second;
 }
 
-bool Context::CheckTime(const std::string& channel, const std::string& source, int64_t utime) {
-  auto [it, inserted] = last_utime_.try_emplace({channel, source}, utime);
-  if (!inserted) {
-    if (utime < it->second) {
-      Reject("backwards", channel + " from '" + source + "': utime " + std::to_string(utime) +
-                              " is before the previous " + std::to_string(it->second));
+bool Context::CheckDuplicate(const std::string& channel, const void* data, size_t size) {
+  if (settings_.duplicate_window <= 0) return true;
+  const Seen seen{Hash(data, size), size};
+  auto& recent = seen_[channel];
+  for (const auto& r : recent) {
+    if (r.hash == seen.hash && r.size == seen.size) {
+      Reject("duplicate", channel + ": a " + std::to_string(size) +
+                              "-byte message identical to one of the last " +
+                              std::to_string(recent.size()) + " on this channel");
       return false;
     }
-    it->second = utime;
   }
+  recent.push_back(seen);
+  if (recent.size() > static_cast<size_t>(settings_.duplicate_window)) recent.pop_front();
   return true;
 }
 
+bool Context::CheckTime(const std::string& channel, const std::string& source, int64_t utime) {
+  auto [it, inserted] = last_utime_.try_emplace({channel, source}, utime);
+  if (inserted) return true;
+  if (utime < it->second) {
+    Reject("backwards", channel + " from '" + source + "': utime " + std::to_string(utime) +
+                            " is before the previous " + std::to_string(it->second));
+    return false;
+  }
+  // In double: a difference of two int64 may overflow.
+  const double ahead_s = (static_cast<double>(utime) - static_cast<double>(it->second)) * 1e-6;
+  if (ahead_s > settings_.max_jump_s) {
+    Reject("jump", channel + " from '" + source + "': utime " + std::to_string(utime) + " is " +
+                       std::to_string(ahead_s) + " s after the previous " +
+                       std::to_string(it->second) +
+                       ", beyond [runtime] max_jump_s = " + std::to_string(settings_.max_jump_s));
+    return false;
+  }
+  it->second = utime;
+  return true;
+}
+
+void Context::Dispatch(const std::string& channel, void* data, uint32_t size, int64_t event_utime) {
+  const auto it = by_channel_.find(channel);
+  if (it == by_channel_.end()) return;
+  lcm::ReceiveBuffer rbuf{};
+  rbuf.data = data;
+  rbuf.data_size = size;
+  rbuf.recv_utime = event_utime;
+  for (auto* sub : it->second) sub->Handle(&rbuf, channel);
+}
+
+void Context::OutputFailed(const std::string& detail) {
+  Tally(&counters_.unsent, "publish_failed", "not published", detail, LogLevel::kError);
+}
+
+int64_t Context::EventTime(int64_t msg_utime) const {
+  if (!spec_.reads_input) return msg_utime;  // a source: the scenario clock
+  return have_event_ ? event_utime_ : msg_utime;
+}
+
+bool Context::PublishBytes(const std::string& channel, int64_t msg_utime) {
+  int rc = 0;
+  if (out_log_ != nullptr) {
+    lcm::LogEvent ev{};
+    ev.timestamp = EventTime(msg_utime);
+    ev.channel = channel;
+    ev.datalen = static_cast<int32_t>(buffer_.size());
+    ev.data = buffer_.data();
+    rc = out_log_->writeEvent(&ev);
+  } else {
+    rc = out_->publish(channel, buffer_.data(), static_cast<unsigned int>(buffer_.size()));
+  }
+  if (rc != 0) {
+    OutputFailed(channel +
+                 (out_log_ != nullptr ? ": writing the log failed" : ": lcm publish failed"));
+    return false;
+  }
+  ++counters_.out;
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+namespace {
+
+// The output: a log the runtime writes itself, or an LCM instance.
+struct Output {
+  std::unique_ptr<lcm::LogFile> log;
+  std::unique_ptr<lcm::LCM> lcm;
+};
+
+Output OpenOutput(const std::string& url) {
+  Output o;
+  if (IsFileUrl(url)) {
+    const Url u = SplitUrl(url);
+    std::string mode;
+    for (const auto& [key, value] : u.options) {
+      if (key != "mode")
+        throw StartupError("output URL '" + url + "': option '" + key +
+                           "' is not one of a log written by civnav (mode=w or mode=a only)");
+      mode = value;
+    }
+    if (mode != "w" && mode != "a")
+      throw StartupError("output URL '" + url + "': a file:// output needs ?mode=w or ?mode=a");
+    const std::string path = u.base.substr(7);
+    o.log = std::make_unique<lcm::LogFile>(path, mode);
+    if (!o.log->good())
+      throw StartupError("cannot open output log '" + path + "': " + std::strerror(errno));
+    return o;
+  }
+  o.lcm = std::make_unique<lcm::LCM>(url);
+  if (!o.lcm->good()) throw StartupError("cannot open output LCM URL '" + url + "'");
+  return o;
+}
+
+// A file:// input log, read by the runtime.
+struct InputLog {
+  std::unique_ptr<lcm::LogFile> log;
+  std::string path;
+  double speed = 1.0;  // LCM's default; 0: as fast as possible
+};
+
+InputLog OpenInputLog(const std::string& url) {
+  InputLog in;
+  const Url u = SplitUrl(url);
+  in.path = u.base.substr(7);
+  for (const auto& [key, value] : u.options) {
+    if (key == "speed") {
+      char* end = nullptr;
+      in.speed = std::strtod(value.c_str(), &end);
+      if (value.empty() || *end != '\0' || !(in.speed >= 0) || !std::isfinite(in.speed))
+        throw StartupError("input URL '" + url + "': speed '" + value + "' is not a number >= 0");
+    } else if (key == "mode") {
+      if (value != "r")
+        throw StartupError("input URL '" + url + "': a file:// input is read (mode=r)");
+    } else {
+      throw StartupError("input URL '" + url + "': option '" + key +
+                         "' is not one of a log read by civnav (speed, mode=r)");
+    }
+  }
+  // lcm::LogFile reports nothing but good(): probe the file for the reason.
+  std::ifstream probe(in.path, std::ios::binary);
+  if (!probe)
+    throw StartupError("cannot open input log '" + in.path + "': " + std::strerror(errno));
+  if (std::filesystem::is_directory(in.path))
+    throw StartupError("cannot open input log '" + in.path + "': is a directory");
+  in.log = std::make_unique<lcm::LogFile>(in.path, "r");
+  if (!in.log->good()) throw StartupError("cannot open input log '" + in.path + "'");
+  return in;
+}
+
+std::unique_ptr<lcm::LCM> OpenLiveInput(const std::string& url) {
+  auto in = std::make_unique<lcm::LCM>(url);
+  if (!in->good()) throw StartupError("cannot open input LCM URL '" + url + "'");
+  return in;
+}
+
+// Plays a log into the context, paced by its event times at `speed` (0: at once), until its end
+// or a signal.
+void PlayLog(const InputLog& in, Context* ctx) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = Clock::now();
+  int64_t first = 0;
+  bool have_first = false;
+  while (!g_stop.load()) {
+    const lcm::LogEvent* ev = in.log->readNextEvent();
+    if (ev == nullptr) {
+      if (!std::feof(in.log->getFilePtr()))
+        LogWarn("input log '" + in.path + "' ends in a damaged event; read up to it");
+      return;
+    }
+    if (!have_first) {
+      first = ev->timestamp;
+      have_first = true;
+    }
+    if (in.speed > 0 && ev->timestamp > first) {
+      const auto due = start + std::chrono::microseconds(static_cast<int64_t>(
+                                   static_cast<double>(ev->timestamp - first) / in.speed));
+      // In short sleeps, so that a signal is seen within 100 ms.
+      while (!g_stop.load() && Clock::now() < due)
+        std::this_thread::sleep_for(
+            std::min<Clock::duration>(due - Clock::now(), std::chrono::milliseconds(kPollMillis)));
+    }
+    if (g_stop.load()) return;
+    ctx->Dispatch(ev->channel, ev->data, static_cast<uint32_t>(ev->datalen), ev->timestamp);
+  }
+}
+
+void WriteProvenance(const std::string& dir, const std::string& text) {
+  const auto path = std::filesystem::path(dir) / "provenance.ini";
+  std::ofstream f(path);
+  f << text;
+  f.flush();
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+}  // namespace
+
 int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& factory) {
+  const std::string start_utc = UtimeToIso8601(NowUtime());
   Options options;
   try {
     bool exit_now = false;
@@ -195,21 +577,29 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
   // Configuration first, completely, before any LCM instance exists.
   std::unique_ptr<Node> node;
   std::map<std::string, std::string> channels;
+  std::optional<Config> config;
+  RuntimeSettings settings;
   try {
-    const Config config = Config::FromFile(options.config_path);
+    config.emplace(Config::FromFile(options.config_path));
+    for (const auto& o : spec.options) {
+      const auto v = options.values.find(o.name);
+      if (!o.section.empty() && v != options.values.end())
+        config->Override(o.section, o.key, v->second, o.name);
+    }
+    settings = LoadRuntimeSettings(*config);
     for (const auto& c : spec.channels) {
-      const std::string name = config.GetStringOr("channels", c.key, c.default_name);
+      const std::string name = config->GetStringOr("channels", c.key, c.default_name);
       // LCM reads a subscribed channel as a regular expression: plain names only, so that a
       // program never subscribes to more than it says (its own output, say).
       if (name.find_first_not_of(
               "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-") !=
           std::string::npos)
-        config.Fail("channels", c.key,
-                    "'" + name + "' is not a plain channel name (letters, digits, _ and - only)");
+        config->Fail("channels", c.key,
+                     "'" + name + "' is not a plain channel name (letters, digits, _ and - only)");
       channels[c.key] = name;
     }
-    node = factory(config, options);
-    config.CheckAllUsed();
+    node = factory(*config, options);
+    config->CheckAllUsed();
   } catch (const ConfigError& e) {
     std::cerr << spec.name << ": configuration error: " << e.what() << "\n";
     return 2;
@@ -218,52 +608,83 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
     return 2;
   }
 
-  if (!options.results_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(options.results_dir, ec);
-    if (ec) {
-      std::cerr << spec.name << ": cannot create results folder '" << options.results_dir
-                << "': " << ec.message() << "\n";
-      return 1;
-    }
-  }
-
+  // Start-up: the results folder, then LCM in and out.
+  Output out;
   std::unique_ptr<lcm::LCM> in;
-  std::unique_ptr<lcm::LCM> out = std::make_unique<lcm::LCM>(options.out_url);
-  if (!out->good()) {
-    std::cerr << spec.name << ": cannot open output LCM URL '" << options.out_url << "'\n";
-    return 1;
-  }
-  lcm::LCM* in_ptr = out.get();
-  if (spec.reads_input &&
-      !(options.in_url == options.out_url && options.in_url.rfind("file://", 0) != 0)) {
-    in = std::make_unique<lcm::LCM>(options.in_url);
-    if (!in->good()) {
-      std::cerr << spec.name << ": cannot open input LCM URL '" << options.in_url << "'\n";
-      return 1;
+  lcm::LCM* in_ptr = nullptr;  // a live input
+  InputLog in_log;             // or a file:// one
+  try {
+    if (!options.results_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(options.results_dir, ec);
+      if (ec || !std::filesystem::is_directory(options.results_dir))
+        throw StartupError("cannot create results folder '" + options.results_dir +
+                           "': " + (ec ? ec.message() : "not a directory"));
+      WriteProvenance(options.results_dir,
+                      ProvenanceText(spec, options, &*config, start_utc, "", 0, ""));
     }
-    in_ptr = in.get();
+    out = OpenOutput(options.out_url);
+    if (spec.reads_input) {
+      if (IsFileUrl(options.in_url)) {
+        in_log = OpenInputLog(options.in_url);
+      } else if (out.lcm && options.in_url == options.out_url) {
+        in_ptr = out.lcm.get();  // one LCM instance serves both directions
+      } else {
+        in = OpenLiveInput(options.in_url);
+        in_ptr = in.get();
+      }
+    }
+  } catch (const std::exception& e) {
+    std::cerr << spec.name << ": " << e.what() << "\n";
+    return 2;
   }
 
   g_stop.store(false);
   InstallSignalHandlers();
-  Context ctx(spec, options, channels, in_ptr, out.get());
+  Context ctx(spec, options, channels, in_ptr, out.lcm.get(), out.log.get(), settings);
   int status = 0;
+  bool started = false;
   try {
     node->Start(ctx);
-    if (spec.reads_input) {
+    started = true;
+    if (in_log.log) {
+      PlayLog(in_log, &ctx);
+    } else if (in_ptr != nullptr) {
       while (!g_stop.load()) {
         const int r = in_ptr->handleTimeout(kPollMillis);
-        if (r < 0) break;  // end of a file:// log (or a dead provider)
+        if (r < 0) {
+          if (g_stop.load()) break;  // the signal interrupted the wait
+          throw std::runtime_error("receiving from '" + options.in_url + "' failed");
+        }
         if (r == 0) node->Idle(ctx);
       }
     }
     node->Finish(ctx);
   } catch (const std::exception& e) {
     std::cerr << spec.name << ": " << e.what() << "\n";
+    // Before anything went in or out, a failing Start is a start-up error.
+    const bool nothing_yet = ctx.counters().in == 0 && ctx.counters().out == 0;
+    status = !started && nothing_yet ? 2 : 1;
+  }
+  if (out.log && std::fflush(out.log->getFilePtr()) != 0)
+    ctx.OutputFailed("flushing the output log failed: " + std::string(std::strerror(errno)));
+  if (status == 0 && ctx.counters().unsent.count("publish_failed") != 0) {
+    std::cerr << spec.name << ": the output is incomplete (publish_failed)\n";
     status = 1;
   }
-  std::cout << ctx.counters().Summary(spec.name) << std::endl;
+  if (out.log) out.log.reset();  // closes the log before the summary: it is complete now
+  const std::string summary = ctx.counters().Summary(spec.name);
+  std::cout << summary << std::endl;
+  if (!options.results_dir.empty()) {
+    try {
+      WriteProvenance(options.results_dir,
+                      ProvenanceText(spec, options, &*config, start_utc, UtimeToIso8601(NowUtime()),
+                                     status, summary));
+    } catch (const std::exception& e) {
+      std::cerr << spec.name << ": " << e.what() << "\n";
+      if (status == 0) status = 1;
+    }
+  }
   return status;
 }
 

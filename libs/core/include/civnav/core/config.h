@@ -69,6 +69,10 @@ struct Bounds {
 /// throw "missing required key" when the key is absent; the `Or` variants return the fallback
 /// (unchecked) when it is absent, but a key that is present is always parsed strictly.
 /// A getter marks its key used and its section known, whether the key is present or not.
+///
+/// Every key a getter resolved is recorded with the value in effect and where it came from (a
+/// file line, the getter's default, or an override such as a program option), so that a program
+/// can write the configuration it actually ran with (Resolved()).
 class Config {
  public:
   /// Reads and parses a file; errors name `path` as given. Throws ConfigError.
@@ -137,6 +141,24 @@ class Config {
 
   /// A section that may be absent or only partly read: CheckAllUsed ignores it entirely.
   void DeclareOptionalSection(const std::string& section) const;
+
+  /// Sets `[section] key` from outside the file, e.g. a program option (`--seed 7` overriding
+  /// `[scenario] seed`): getters parse `value` (strictly, as if it were in the file) in place of
+  /// the file's value, errors about the key name `origin` instead of the file, and the key need
+  /// not be in the file. An override that no getter reads is a CheckAllUsed error naming `origin`.
+  void Override(const std::string& section, const std::string& key, const std::string& value,
+                const std::string& origin);
+
+  /// A key as a getter resolved it.
+  struct ResolvedKey {
+    std::string section;   ///< as spelled in the file, else as asked for
+    std::string key;       ///< likewise
+    std::string value;     ///< the value in effect, as text (a default formatted: "0.5", "true")
+    std::string origin;    ///< "line 12", "default", or an override's origin ("--seed")
+    std::string replaced;  ///< for an override of a key also in the file: "line 12", else empty
+  };
+  /// Every key resolved so far (present or defaulted), in the order first resolved.
+  std::vector<ResolvedKey> Resolved() const;
 
   /// Throws for the first (in file order) section never asked for and not optional
   /// ("[name]: unknown section"), or key never read ("unknown key (typo?)").
