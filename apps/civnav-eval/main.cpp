@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -389,6 +390,20 @@ int main(int argc, char** argv) {
   }
   if (truth.empty() || run.empty() || results.empty()) {
     std::cerr << usage;
+    return 2;
+  }
+  // Start-up errors (exit status 2, as for every civnav program): an unreadable log, a results
+  // folder that cannot be created. A failure while scoring is 1.
+  for (const std::string& log : {truth, run}) {
+    if (!std::ifstream(log)) {
+      std::cerr << "civnav-eval: cannot open '" << log << "': " << std::strerror(errno) << "\n";
+      return 2;
+    }
+  }
+  std::error_code ec;
+  fs::create_directories(results, ec);
+  if (ec || !fs::is_directory(results)) {
+    std::cerr << "civnav-eval: cannot create results folder '" << results << "'\n";
     return 2;
   }
   try {

@@ -17,6 +17,8 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -238,6 +240,17 @@ int main(int argc, char** argv) {
   }
   if (out.empty()) {
     std::cerr << "civnav-import: --out is required\n" << usage;
+    return 2;
+  }
+  // Start-up errors (exit status 2, as for every civnav program): an unreadable input, an output
+  // that cannot be opened. A failure while importing is 1.
+  if (!std::ifstream(file)) {
+    std::cerr << "civnav-import: cannot open '" << file << "': " << std::strerror(errno) << "\n";
+    return 2;
+  }
+  if (out.find("://") != std::string::npos ? !lcm::LCM(out).good()
+                                           : !std::ofstream(out, std::ios::app)) {
+    std::cerr << "civnav-import: cannot open output '" << out << "'\n";
     return 2;
   }
   try {

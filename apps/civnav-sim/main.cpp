@@ -3,7 +3,6 @@
 // that a log replays at the scenario's pace; `--seed N` overrides [scenario] seed. This issue's
 // stream: dual laser-vision modules (laser_spots_t on CIVNAV_SPOTS, true poses as displacement_t on
 // GT_DISPLACEMENT, the true chain on GT_CHAIN).
-#include <filesystem>
 
 #include "civnav/convert/displacement.h"
 #include "civnav/convert/screen.h"
@@ -28,10 +27,9 @@ Vector6 Vec6(const Config& c, const std::string& section, const std::string& key
 class SimNode : public civnav::runtime::Node {
  public:
   explicit SimNode(const Config& c) {
-    namespace fs = std::filesystem;
-    std::string est = c.GetString("scenario", "estimator_config");
-    if (fs::path(est).is_relative()) est = (fs::path(c.name()).parent_path() / est).string();
-    const Config estimator = Config::FromFile(est);
+    // Kept with c, so that the provenance file shows the geometry simulated.
+    const Config& estimator = c.LoadReferenced("scenario", "estimator_config");
+    const std::string est = estimator.name();
     settings_ = civnav::displacement::LoadEstimatorSettings(estimator);
 
     civnav::sim::DisplacementScenario& s = scenario_;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -592,6 +593,28 @@ TEST(ConfigOverrideTest, AnOverrideNobodyReadsIsAnError) {
   EXPECT_EQ(c.GetIntOr("s", "x", 0), 1);
   EXPECT_EQ(ErrorOf([&] { c.CheckAllUsed(); }),
             "--seed: [scenario] seed: set on the command line but never read by the program");
+}
+
+TEST(ConfigReferenceTest, LoadsAFileNamedByAKeyRelativeToThisOne) {
+  const std::string dir = ::testing::TempDir() + "civnav_ref/";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "other.ini") << "[geometry]\nmodules = 3\n";
+  std::ofstream(dir + "main.ini") << "[scenario]\nestimator_config = other.ini\n";
+  const Config c = Config::FromFile(dir + "main.ini");
+  const Config& other = c.LoadReferenced("scenario", "estimator_config");
+  EXPECT_EQ(other.name(), dir + "other.ini");
+  EXPECT_EQ(other.GetInt("geometry", "modules"), 3);
+  const auto refs = c.Referenced();
+  ASSERT_EQ(refs.size(), 1u);
+  EXPECT_EQ(refs[0].config, &other);
+  EXPECT_EQ(refs[0].key, "estimator_config");
+  ASSERT_EQ(refs[0].config->Resolved().size(), 1u);
+  EXPECT_EQ(refs[0].config->Resolved()[0].origin, "line 2");
+  EXPECT_NO_THROW(c.CheckAllUsed());  // the key naming the file was read
+  std::ofstream(dir + "main.ini") << "[scenario]\nestimator_config = missing.ini\n";
+  const Config m = Config::FromFile(dir + "main.ini");
+  EXPECT_EQ(ErrorOf([&] { m.LoadReferenced("scenario", "estimator_config"); }),
+            dir + "missing.ini: cannot open file: No such file or directory");
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <set>
@@ -215,6 +216,11 @@ struct Config::Impl {
   mutable std::mutex mu;
   std::set<std::string> optional;  // lower-case names
   std::vector<ResolvedKey> resolved;
+  struct Referenced {
+    std::string section, key;
+    std::unique_ptr<Config> config;
+  };
+  std::vector<Referenced> referenced;
   std::map<std::pair<std::string, std::string>, size_t> resolved_index;  // lower-case names
 
   // An error about an overridden key names the override's origin instead of the file.
@@ -750,6 +756,26 @@ void Config::Override(const std::string& section, const std::string& key, const 
   entry.overridden = true;
   entry.override_value = value;
   entry.override_origin = origin;
+}
+
+const Config& Config::LoadReferenced(const std::string& section, const std::string& key) const {
+  std::filesystem::path path = GetString(section, key);
+  if (path.is_relative()) {
+    path = std::filesystem::path(impl_->name).parent_path() / path;
+  }
+  auto child = std::make_unique<Config>(FromFile(path.string()));
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  impl_->referenced.push_back(Impl::Referenced{section, key, std::move(child)});
+  return *impl_->referenced.back().config;
+}
+
+std::vector<Config::Reference> Config::Referenced() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  std::vector<Reference> out;
+  for (const auto& r : impl_->referenced) {
+    out.push_back(Reference{r.section, r.key, r.config.get()});
+  }
+  return out;
 }
 
 std::vector<Config::ResolvedKey> Config::Resolved() const {

@@ -241,6 +241,29 @@ bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* optio
   return true;
 }
 
+namespace {
+
+// The resolved keys of `config`, section by section in the order first resolved.
+void WriteResolved(const Config& config, const std::string& prefix, std::ostringstream* s) {
+  const auto resolved = config.Resolved();
+  std::vector<std::string> sections;
+  for (const auto& r : resolved) {
+    if (std::find(sections.begin(), sections.end(), r.section) == sections.end())
+      sections.push_back(r.section);
+  }
+  for (const auto& sec : sections) {
+    *s << "\n[" << prefix << (sec.empty() ? "(top level)" : sec) << "]\n";
+    for (const auto& r : resolved) {
+      if (r.section != sec) continue;
+      *s << r.key << " = " << r.value << "  ; " << r.origin;
+      if (!r.replaced.empty()) *s << " (overrides " << r.replaced << ")";
+      *s << "\n";
+    }
+  }
+}
+
+}  // namespace
+
 std::string ProvenanceText(const ProgramSpec& spec, const Options& options, const Config* config,
                            const std::string& start_utc, const std::string& end_utc,
                            int exit_status, const std::string& summary) {
@@ -266,21 +289,11 @@ std::string ProvenanceText(const ProgramSpec& spec, const Options& options, cons
   s << "\n; The configuration as resolved: every key read, with the value in effect and its "
        "origin\n"
     << "; (a line of " << config->name() << ", the program's default, or a program option).\n";
-  const auto resolved = config->Resolved();
-  std::vector<std::string> sections;  // in order of first resolution
-  for (const auto& r : resolved) {
-    bool known = false;
-    for (const auto& sec : sections) known = known || sec == r.section;
-    if (!known) sections.push_back(r.section);
-  }
-  for (const auto& sec : sections) {
-    s << "\n[" << (sec.empty() ? "(top level)" : sec) << "]\n";
-    for (const auto& r : resolved) {
-      if (r.section != sec) continue;
-      s << r.key << " = " << r.value << "  ; " << r.origin;
-      if (!r.replaced.empty()) s << " (overrides " << r.replaced << ")";
-      s << "\n";
-    }
+  WriteResolved(*config, "", &s);
+  for (const auto& r : config->Referenced()) {
+    s << "\n; " << r.config->name() << ", named by [" << r.section << "] " << r.key
+      << ", as resolved (its sections prefixed with its name).\n";
+    WriteResolved(*r.config, r.config->name() + ": ", &s);
   }
   return s.str();
 }

@@ -160,6 +160,19 @@ class Config {
   /// Every key resolved so far (present or defaulted), in the order first resolved.
   std::vector<ResolvedKey> Resolved() const;
 
+  /// Loads the configuration file that `[section] key` names (a required key; a relative path is
+  /// taken from this file's folder) and keeps it with this one, so that its resolved keys are
+  /// part of what this configuration resolved (Referenced()). Each call loads the file anew.
+  /// Throws ConfigError (naming the other file for its own errors).
+  const Config& LoadReferenced(const std::string& section, const std::string& key) const;
+  /// A configuration loaded through LoadReferenced, and the key that named it.
+  struct Reference {
+    std::string section;
+    std::string key;
+    const Config* config;
+  };
+  std::vector<Reference> Referenced() const;
+
   /// Throws for the first (in file order) section never asked for and not optional
   /// ("[name]: unknown section"), or key never read ("unknown key (typo?)").
   void CheckAllUsed() const;
