@@ -7,3 +7,12 @@ target_compile_definitions(programs_test PRIVATE
   EVAL_EXE="$<TARGET_FILE:civnav-eval>"
   IMPORT_EXE="$<TARGET_FILE:civnav-import>")
 add_dependencies(programs_test displacement-estimator civnav-sim civnav-eval civnav-import)
+
+# The runtime rules seen from the programs (a ~10 s lcm-logplayer pacing run among them).
+civnav_add_test(runtime_rules_programs_test SOURCES runtime_rules_test.cpp DEPS civnav::lcmtypes)
+target_compile_definitions(runtime_rules_programs_test PRIVATE
+  ESTIMATOR_EXE="$<TARGET_FILE:displacement-estimator>"
+  SIM_EXE="$<TARGET_FILE:civnav-sim>"
+  EVAL_EXE="$<TARGET_FILE:civnav-eval>"
+  IMPORT_EXE="$<TARGET_FILE:civnav-import>")
+add_dependencies(runtime_rules_programs_test displacement-estimator civnav-sim civnav-eval civnav-import)
