@@ -305,6 +305,19 @@ TEST(RuntimeRules, ProvenanceFileRecordsTheRun) {
             std::string::npos)
       << p;
   EXPECT_NE(p.find("[node]\nseed = 9  ; --seed (overrides line 2)\n"), std::string::npos) << p;
+  // A start-up error after the folder was made is recorded there too.
+  ::testing::internal::CaptureStderr();
+  EXPECT_EQ(RunRules({"--config", (dir / "c.ini").string(), "--in", InLog(dir), "--out",
+                      "file://" + (dir / "no" / "o.lcmlog").string() + "?mode=w", "--results",
+                      (dir / "res2").string()}),
+            2);
+  ::testing::internal::GetCapturedStderr();
+  const std::string p2 = ReadFile(dir / "res2" / "provenance.ini");
+  EXPECT_NE(p2.find("exit_status = 2\nerror = cannot open output log '" +
+                    (dir / "no" / "o.lcmlog").string() + "'"),
+            std::string::npos)
+      << p2;
+  EXPECT_EQ(p2.find("summary ="), std::string::npos) << p2;
   // The file is an INI file itself.
   const Config read = Config::FromFile((dir / "res" / "provenance.ini").string());
   EXPECT_EQ(read.GetString("provenance", "program"), "rules");

@@ -266,7 +266,7 @@ void WriteResolved(const Config& config, const std::string& prefix, std::ostring
 
 std::string ProvenanceText(const ProgramSpec& spec, const Options& options, const Config* config,
                            const std::string& start_utc, const std::string& end_utc,
-                           int exit_status, const std::string& summary) {
+                           int exit_status, const std::string& summary, const std::string& error) {
   std::ostringstream s;
   std::string command;
   for (const auto& a : options.command_line)
@@ -282,9 +282,9 @@ std::string ProvenanceText(const ProgramSpec& spec, const Options& options, cons
     << "config = " << options.config_path << "\n"
     << "start_utc = " << start_utc << "\n"
     << "end_utc = " << (end_utc.empty() ? "running" : end_utc) << "\n";
-  if (!end_utc.empty())
-    s << "exit_status = " << exit_status << "\n"
-      << "summary = " << summary << "\n";
+  if (!end_utc.empty()) s << "exit_status = " << exit_status << "\n";
+  if (!error.empty()) s << "error = " << error << "\n";
+  if (!summary.empty()) s << "summary = " << summary << "\n";
   if (config == nullptr) return s.str();
   s << "\n; The configuration as resolved: every key read, with the value in effect and its "
        "origin\n"
@@ -626,6 +626,7 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
   std::unique_ptr<lcm::LCM> in;
   lcm::LCM* in_ptr = nullptr;  // a live input
   InputLog in_log;             // or a file:// one
+  bool provenance = false;     // provenance.ini written
   try {
     if (!options.results_dir.empty()) {
       std::error_code ec;
@@ -634,7 +635,8 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
         throw StartupError("cannot create results folder '" + options.results_dir +
                            "': " + (ec ? ec.message() : "not a directory"));
       WriteProvenance(options.results_dir,
-                      ProvenanceText(spec, options, &*config, start_utc, "", 0, ""));
+                      ProvenanceText(spec, options, &*config, start_utc, "", 0, "", ""));
+      provenance = true;
     }
     out = OpenOutput(options.out_url);
     if (spec.reads_input) {
@@ -649,6 +651,14 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
     }
   } catch (const std::exception& e) {
     std::cerr << spec.name << ": " << e.what() << "\n";
+    if (provenance) {
+      try {
+        WriteProvenance(options.results_dir,
+                        ProvenanceText(spec, options, &*config, start_utc,
+                                       UtimeToIso8601(NowUtime()), 2, "", e.what()));
+      } catch (const std::exception&) {  // the start-up error is the one to report
+      }
+    }
     return 2;
   }
 
@@ -656,6 +666,7 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
   InstallSignalHandlers();
   Context ctx(spec, options, channels, in_ptr, out.lcm.get(), out.log.get(), settings);
   int status = 0;
+  std::string error;
   bool started = false;
   try {
     node->Start(ctx);
@@ -675,6 +686,7 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
     node->Finish(ctx);
   } catch (const std::exception& e) {
     std::cerr << spec.name << ": " << e.what() << "\n";
+    error = e.what();
     // Before anything went in or out, a failing Start is a start-up error.
     const bool nothing_yet = ctx.counters().in == 0 && ctx.counters().out == 0;
     status = !started && nothing_yet ? 2 : 1;
@@ -682,7 +694,8 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
   if (out.log && std::fflush(out.log->getFilePtr()) != 0)
     ctx.OutputFailed("flushing the output log failed: " + std::string(std::strerror(errno)));
   if (status == 0 && ctx.counters().unsent.count("publish_failed") != 0) {
-    std::cerr << spec.name << ": the output is incomplete (publish_failed)\n";
+    error = "the output is incomplete (publish_failed)";
+    std::cerr << spec.name << ": " << error << "\n";
     status = 1;
   }
   if (out.log) out.log.reset();  // closes the log before the summary: it is complete now
@@ -692,7 +705,7 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
     try {
       WriteProvenance(options.results_dir,
                       ProvenanceText(spec, options, &*config, start_utc, UtimeToIso8601(NowUtime()),
-                                     status, summary));
+                                     status, summary, error));
     } catch (const std::exception& e) {
       std::cerr << spec.name << ": " << e.what() << "\n";
       if (status == 0) status = 1;

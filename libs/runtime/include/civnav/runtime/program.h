@@ -60,8 +60,10 @@
 // any `publish_failed`: the output is incomplete).
 //
 // Provenance. With --results DIR the runtime writes DIR/provenance.ini: program, version, command
-// line, working directory, start and end time (ISO 8601 UTC), exit status, the summary line, and
-// the configuration as resolved (every key read, defaults included, each with its origin).
+// line, working directory, start and end time (ISO 8601 UTC), exit status, the error if any, the
+// summary line, and the configuration as resolved (every key read, defaults included, each with
+// its origin; a configuration file named by a key and loaded through Config::LoadReferenced too).
+// It is written when the folder is created (end_utc = running) and again at the end.
 #pragma once
 
 #include <cstdint>
@@ -176,10 +178,11 @@ std::string HelpText(const ProgramSpec& spec);
 /// checkout: "0.1.0 (git 4c9684d)".
 const char* Version();
 
-/// The text of a provenance file (see the header comment); `end_utc` empty while running.
+/// The text of a provenance file (see the header comment): `end_utc` empty while running,
+/// `summary` empty when the run ended before it started, `error` the failure if any.
 std::string ProvenanceText(const ProgramSpec& spec, const Options& options, const Config* config,
                            const std::string& start_utc, const std::string& end_utc,
-                           int exit_status, const std::string& summary);
+                           int exit_status, const std::string& summary, const std::string& error);
 
 namespace detail {
 class SubscriptionBase {
