@@ -457,6 +457,16 @@ bool Context::PublishBytes(const std::string& channel, int64_t msg_utime) {
 // ---------------------------------------------------------------------------------------------
 namespace {
 
+StartupError UnknownUrlOption(const std::string& url, const std::string& option,
+                              const std::string& how, const std::string& known) {
+  return StartupError("URL '" + url + "': option '" + option + "' is not one of a log " + how +
+                      " by civnav (" + known + ")");
+}
+
+StartupError BadUrlSpeed(const std::string& url, const std::string& speed) {
+  return StartupError("input URL '" + url + "': speed '" + speed + "' is not a number >= 0");
+}
+
 // The output: a log the runtime writes itself, or an LCM instance.
 struct Output {
   std::unique_ptr<lcm::LogFile> log;
@@ -469,9 +479,7 @@ Output OpenOutput(const std::string& url) {
     const Url u = SplitUrl(url);
     std::string mode;
     for (const auto& [key, value] : u.options) {
-      if (key != "mode")
-        throw StartupError("output URL '" + url + "': option '" + key +
-                           "' is not one of a log written by civnav (mode=w or mode=a only)");
+      if (key != "mode") throw UnknownUrlOption(url, key, "written", "mode=w or mode=a only");
       mode = value;
     }
     if (mode != "w" && mode != "a")
@@ -503,13 +511,12 @@ InputLog OpenInputLog(const std::string& url) {
       char* end = nullptr;
       in.speed = std::strtod(value.c_str(), &end);
       if (value.empty() || *end != '\0' || !(in.speed >= 0) || !std::isfinite(in.speed))
-        throw StartupError("input URL '" + url + "': speed '" + value + "' is not a number >= 0");
+        throw BadUrlSpeed(url, value);
     } else if (key == "mode") {
       if (value != "r")
         throw StartupError("input URL '" + url + "': a file:// input is read (mode=r)");
     } else {
-      throw StartupError("input URL '" + url + "': option '" + key +
-                         "' is not one of a log read by civnav (speed, mode=r)");
+      throw UnknownUrlOption(url, key, "read", "speed, mode=r");
     }
   }
   // lcm::LogFile reports nothing but good(): probe the file for the reason.

@@ -10,7 +10,10 @@
 // civnav-sim's `--seed N` and `[scenario] seed`) overrides that key through Config::Override: the
 // node reads the key as usual and gets the option's value, parsed as strictly as the file's, the
 // key counts as used, and the provenance file shows the value and its origin. An option with no
-// config key is read by the node from Options::values.
+// config key is read by the node from Options::values. So a program that wants `--camera FILE`
+// ties it to, say, `[camera] file`, and `--laser-plane A,B,C,D` to `[laser] plane`, read with
+// Config::GetDoubles(..., 4) (commas are separators); a random program ties `--seed N` to its
+// seed.
 //
 // Configuration. The file is loaded and validated completely (by the runtime's own keys, the
 // program's NodeFactory, then Config::CheckAllUsed for typos) before any LCM instance is created.
