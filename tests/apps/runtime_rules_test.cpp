@@ -116,6 +116,53 @@ TEST(RuntimeRulesPrograms, LogsCarryTheEventTimesOfTheScenarioAndOfTheirInput) {
   }
 }
 
+TEST(RuntimeRulesPrograms, RepeatsAndABadStampLeaveTheResultsAsTheyWere) {
+  Dir d("repeat");
+  std::string out;
+  WriteScenario(d, 2, 10, 4);
+  ASSERT_EQ(RunCmd(Sim(d, "sim.lcmlog"), &out), 0) << out;
+  // Every spots message twice; after the fifth, one stamped ten days ahead.
+  int spots = 0;
+  {
+    lcm::LogFile in(d / "sim.lcmlog", "r");
+    lcm::LogFile bad(d / "bad.lcmlog", "w");
+    while (const lcm::LogEvent* ev = in.readNextEvent()) {
+      lcm::LogEvent copy = *ev;
+      ASSERT_EQ(bad.writeEvent(&copy), 0);
+      if (ev->channel != "CIVNAV_SPOTS") continue;
+      ASSERT_EQ(bad.writeEvent(&copy), 0);
+      if (++spots == 5) {
+        laser_spots_t m;
+        ASSERT_GT(m.decode(ev->data, 0, ev->datalen), 0);
+        m.utime += 10LL * 86400 * 1000000;
+        std::vector<uint8_t> b(m.getEncodedSize());
+        m.encode(b.data(), 0, static_cast<int>(b.size()));
+        copy.data = b.data();
+        copy.datalen = static_cast<int32_t>(b.size());
+        ASSERT_EQ(bad.writeEvent(&copy), 0);
+      }
+    }
+  }
+  auto estimate = [&](const std::string& in, const std::string& log) {
+    EXPECT_EQ(RunCmd(kEstimator + " --config " + (d / "est.ini") + " --in 'file://" + (d / in) +
+                         "?speed=0' --out 'file://" + (d / log) + "?mode=w'",
+                     &out),
+              0)
+        << out;
+    return out;
+  };
+  estimate("sim.lcmlog", "a.lcmlog");
+  const std::string summary = estimate("bad.lcmlog", "b.lcmlog");
+  const std::string n = std::to_string(spots);
+  EXPECT_NE(summary.find("displacement-estimator: in " + std::to_string(2 * spots + 1) + ", out " +
+                         std::to_string(3 * spots) + ", rejected " + std::to_string(spots + 1) +
+                         " (duplicate " + n + ", jump 1), accepted " + n + ", unsent 0"),
+            std::string::npos)
+      << summary;
+  // The same estimates at the same event times: byte for byte the same log.
+  EXPECT_EQ(ReadText(d / "a.lcmlog"), ReadText(d / "b.lcmlog"));
+}
+
 TEST(RuntimeRulesPrograms, LogplayerReplaysASimulatedLogAtItsOwnPace) {
   std::string out;
   if (RunCmd("command -v lcm-logplayer", &out) != 0) GTEST_SKIP() << "lcm-logplayer not installed";

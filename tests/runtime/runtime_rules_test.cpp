@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
+#include <cstdlib>
 #include <regex>
 
 #include "civnav/runtime/program.h"
@@ -334,6 +335,16 @@ TEST(RuntimeRules, ProvenanceFileRecordsTheRun) {
   EXPECT_EQ(read.GetString("provenance", "program"), "rules");
   EXPECT_EQ(read.GetInt("node", "seed"), 9);
   fs::remove_all(dir);
+}
+
+TEST(RuntimeRules, VersionIsTheProjectsWithGitDescribe) {
+  const std::string v = Version();
+  EXPECT_EQ(v.rfind("0.1.0", 0), 0u) << v;
+  // Built from a git checkout (a worktree has a .git file): the commit is named.
+  if (fs::exists(fs::path(CIVNAV_SOURCE_DIR) / ".git") &&
+      std::system("git --version >/dev/null 2>&1") == 0) {
+    EXPECT_TRUE(std::regex_match(v, std::regex("0\\.1\\.0 \\(git [-0-9a-zA-Z.]+\\)"))) << v;
+  }
 }
 
 }  // namespace
