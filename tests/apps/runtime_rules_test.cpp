@@ -178,6 +178,28 @@ TEST(RuntimeRulesPrograms, LogplayerReplaysASimulatedLogAtItsOwnPace) {
   EXPECT_LT(s, 11.0);
 }
 
+TEST(RuntimeRulesPrograms, SimPublishingLiveKeepsTheScenarioPaceAndStopsOnSigint) {
+  Dir d("livesim");
+  std::string out;
+  WriteScenario(d, 1, 10, 1);
+  // memq:// is LCM's in-process queue: nothing leaves the process. A lower bound only: the
+  // pacing waits for each message's utime.
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(RunCmd(kSim + " --config " + (d / "scenario.ini") + " --out memq://", &out), 0) << out;
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(s, 1.0);
+  EXPECT_NE(out.find("civnav-sim: in 0, out 33,"), std::string::npos) << out;
+  // A 60-second scenario stopped after a moment ends cleanly, with what it sent so far.
+  WriteScenario(d, 60, 10, 1);
+  ASSERT_EQ(RunCmd("{ " + kSim + " --config " + (d / "scenario.ini") +
+                       " --out memq:// & pid=$!; sleep 0.5; kill -INT $pid; wait $pid; }",
+                   &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("civnav-sim: in 0, out "), std::string::npos) << out;
+  EXPECT_EQ(out.find("out 1803,"), std::string::npos) << out;
+}
+
 TEST(RuntimeRulesPrograms, LiveProgramReceivesEveryMessageLogplayerPlays) {
   std::string out;
   if (RunCmd("unshare -n true", &out) != 0 || RunCmd("command -v ip", &out) != 0)

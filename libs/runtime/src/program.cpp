@@ -433,7 +433,26 @@ int64_t Context::EventTime(int64_t msg_utime) const {
   return have_event_ ? event_utime_ : msg_utime;
 }
 
+bool Context::PaceLiveSource(int64_t msg_utime) {
+  if (spec_.reads_input || out_log_ != nullptr) return true;
+  using Clock = std::chrono::steady_clock;
+  if (!source_paced_) {
+    source_paced_ = true;
+    source_first_utime_ = msg_utime;
+    source_start_ = Clock::now().time_since_epoch().count();
+  }
+  if (msg_utime > source_first_utime_) {
+    const Clock::time_point due = Clock::time_point(Clock::duration(source_start_)) +
+                                  std::chrono::microseconds(msg_utime - source_first_utime_);
+    while (!g_stop.load() && Clock::now() < due)
+      std::this_thread::sleep_for(
+          std::min<Clock::duration>(due - Clock::now(), std::chrono::milliseconds(kPollMillis)));
+  }
+  return !g_stop.load();
+}
+
 bool Context::PublishBytes(const std::string& channel, int64_t msg_utime) {
+  if (!PaceLiveSource(msg_utime)) return false;  // stopped by a signal
   int rc = 0;
   if (out_log_ != nullptr) {
     lcm::LogEvent ev{};

@@ -48,7 +48,9 @@
 // lcm::LogFile, each event stamped with the event time of the input message that produced it (the
 // input log's event time when reading a file:// log, the receive time when live); a source
 // (civnav-sim) stamps each event with its message's utime, the scenario clock. Such a log replays
-// at its own pace in lcm-logplayer. Any other output URL is published through lcm::LCM.
+// at its own pace in lcm-logplayer. Any other output URL is published through lcm::LCM; a source
+// publishing live is paced on the scenario clock (each message at its utime after the first, 1x,
+// as a sensor would send it; SIGINT stops it), so that live receivers are not flooded.
 //
 // End. End of input or a signal: Node::Finish flushes results, then one summary line goes to
 // stdout:
@@ -268,6 +270,9 @@ class Context {
   // The event time of a message published now (see the header comment).
   int64_t EventTime(int64_t msg_utime) const;
   bool PublishBytes(const std::string& channel, int64_t msg_utime);
+  // A source publishing live waits for each message's utime on a clock started at its first
+  // message; false once a signal asked to stop.
+  bool PaceLiveSource(int64_t msg_utime);
 
   const ProgramSpec& spec_;
   Options options_;
@@ -281,7 +286,10 @@ class Context {
   bool message_rejected_ = false;
   int64_t event_utime_ = 0;  // of the message being handled, else of the last one
   bool have_event_ = false;
-  std::vector<uint8_t> buffer_;  // encoded message being published
+  bool source_paced_ = false;       // a live source's clock has started
+  int64_t source_first_utime_ = 0;  // the utime of its first message
+  int64_t source_start_ = 0;        // std::chrono::steady_clock ticks at its first message
+  std::vector<uint8_t> buffer_;     // encoded message being published
   std::map<std::pair<std::string, std::string>, int64_t> last_utime_;
   struct Seen {
     uint64_t hash;
