@@ -337,6 +337,34 @@ TEST(RuntimeRules, ProvenanceFileRecordsTheRun) {
   fs::remove_all(dir);
 }
 
+// Subscribes twice to one channel: each subscription gets every message, none is a duplicate.
+class TwiceNode : public Node {
+ public:
+  void Start(Context& ctx) override {
+    for (int i = 0; i < 2; ++i)
+      ctx.Subscribe<laser_spots_t>(
+          ctx.Channel("spots"), [](const laser_spots_t& m) { g_seen.utimes.push_back(m.utime); });
+  }
+  void Finish(Context& ctx) override { g_seen.counters = ctx.counters(); }
+};
+
+TEST(RuntimeRules, TwoSubscriptionsToOneChannelEachGetEveryMessage) {
+  const fs::path dir = TempDir("twice");
+  WriteLog(dir / "in.lcmlog", {{Spots(1000, "a"), 1}, {Spots(2000, "a"), 2}});
+  WriteFile(dir / "c.ini", "");
+  g_seen = Seen{};
+  ASSERT_EQ(
+      RunMain(kSpec, [](const Config&, const Options&) { return std::make_unique<TwiceNode>(); },
+              {"--config", (dir / "c.ini").string(), "--in", InLog(dir), "--out",
+               "file://" + (dir / "o.lcmlog").string() + "?mode=w"}),
+      0);
+  EXPECT_EQ(g_seen.utimes, (std::vector<int64_t>{1000, 1000, 2000, 2000}));
+  EXPECT_EQ(g_seen.counters.in, 4u);  // deliveries
+  EXPECT_EQ(g_seen.counters.accepted, 4u);
+  EXPECT_TRUE(g_seen.counters.rejected.empty());
+  fs::remove_all(dir);
+}
+
 TEST(RuntimeRules, VersionIsTheProjectsWithGitDescribe) {
   const std::string v = Version();
   EXPECT_EQ(v.rfind("0.1.0", 0), 0u) << v;

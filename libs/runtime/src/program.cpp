@@ -376,10 +376,11 @@ const std::string& Context::Channel(const std::string& key) const {
   return it->second;
 }
 
-bool Context::CheckDuplicate(const std::string& channel, const void* data, size_t size) {
+bool Context::CheckDuplicate(const void* subscriber, const std::string& channel, const void* data,
+                             size_t size) {
   if (settings_.duplicate_window <= 0) return true;
   const Seen seen{Hash(data, size), size};
-  auto& recent = seen_[channel];
+  auto& recent = seen_[{subscriber, channel}];
   for (const auto& r : recent) {
     if (r.hash == seen.hash && r.size == seen.size) {
       Reject("duplicate", channel + ": a " + std::to_string(size) +
@@ -439,11 +440,11 @@ bool Context::PaceLiveSource(int64_t msg_utime) {
   if (!source_paced_) {
     source_paced_ = true;
     source_first_utime_ = msg_utime;
-    source_start_ = Clock::now().time_since_epoch().count();
+    source_start_ = Clock::now();
   }
   if (msg_utime > source_first_utime_) {
-    const Clock::time_point due = Clock::time_point(Clock::duration(source_start_)) +
-                                  std::chrono::microseconds(msg_utime - source_first_utime_);
+    const Clock::time_point due =
+        source_start_ + std::chrono::microseconds(msg_utime - source_first_utime_);
     while (!g_stop.load() && Clock::now() < due)
       std::this_thread::sleep_for(
           std::min<Clock::duration>(due - Clock::now(), std::chrono::milliseconds(kPollMillis)));

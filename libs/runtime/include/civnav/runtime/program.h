@@ -39,10 +39,12 @@
 //                bad stamp cannot turn every later message into `backwards`
 //   failed       the node's handler threw
 //   (the node's own kinds, through Context::Reject from inside a handler)
-// So `in` = `accepted` + `rejected`. Items inside messages and diagnostics (a spot gated out of a
-// solve, several per message) are not rejections of a message: Context::Count counts them, shown
-// apart. Outbound failures (`unpublishable`: an invalid message the node tried to publish;
-// `publish_failed`: LCM or the log file refused it) are shown apart too.
+// So `in` = `accepted` + `rejected` (`in` counts deliveries: a channel with two subscriptions
+// counts each message twice, and each subscription has its own duplicate memory). Items inside
+// messages and diagnostics (a spot gated out of a solve, several per message) are not rejections of
+// a message: Context::Count counts them, shown apart. Outbound failures (`unpublishable`: an
+// invalid message the node tried to publish; `publish_failed`: LCM or the log file refused it) are
+// shown apart too.
 //
 // Output. A `file://PATH?mode=w` (or `mode=a`) output is written by the runtime through
 // lcm::LogFile, each event stamped with the event time of the input message that produced it (the
@@ -71,6 +73,7 @@
 // It is written when the folder is created (end_utc = running) and again at the end.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -237,11 +240,9 @@ class Context {
   const Options& options() const { return options_; }
   const Counters& counters() const { return counters_; }
 
-  /// Checks a message against the last ones of its channel (`duplicate`) and its utime against the
-  /// last accepted one of the same channel and source (`backwards`, `jump`); rejects and returns
-  /// false, or moves that clock and returns true.
+  /// Checks a message's utime against the last accepted one of the same channel and source
+  /// (`backwards`, `jump`); rejects and returns false, or moves that clock and returns true.
   bool CheckTime(const std::string& channel, const std::string& source, int64_t utime);
-  bool CheckDuplicate(const std::string& channel, const void* data, size_t size);
 
   /// Counts a `publish_failed` (the output refused a message or its final flush).
   void OutputFailed(const std::string& detail);
@@ -265,6 +266,9 @@ class Context {
     Context* ctx_;
   };
 
+  // Checks a message against the last ones `subscriber` received on its channel (`duplicate`).
+  bool CheckDuplicate(const void* subscriber, const std::string& channel, const void* data,
+                      size_t size);
   void Tally(std::map<std::string, uint64_t>* counts, const std::string& kind,
              const std::string& what, const std::string& detail, LogLevel first_level);
   // The event time of a message published now (see the header comment).
@@ -286,16 +290,16 @@ class Context {
   bool message_rejected_ = false;
   int64_t event_utime_ = 0;  // of the message being handled, else of the last one
   bool have_event_ = false;
-  bool source_paced_ = false;       // a live source's clock has started
-  int64_t source_first_utime_ = 0;  // the utime of its first message
-  int64_t source_start_ = 0;        // std::chrono::steady_clock ticks at its first message
-  std::vector<uint8_t> buffer_;     // encoded message being published
+  bool source_paced_ = false;                           // a live source's clock has started
+  int64_t source_first_utime_ = 0;                      // the utime of its first message
+  std::chrono::steady_clock::time_point source_start_;  // when it was sent
+  std::vector<uint8_t> buffer_;                         // encoded message being published
   std::map<std::pair<std::string, std::string>, int64_t> last_utime_;
   struct Seen {
     uint64_t hash;
     size_t size;
   };
-  std::map<std::string, std::deque<Seen>> seen_;
+  std::map<std::pair<const void*, std::string>, std::deque<Seen>> seen_;
   std::vector<std::unique_ptr<detail::SubscriptionBase>> subscriptions_;
   std::map<std::string, std::vector<detail::SubscriptionBase*>> by_channel_;
 };
@@ -307,7 +311,7 @@ class Context::Subscription : public detail::SubscriptionBase {
       : ctx_(ctx), handler_(std::move(handler)) {}
   void Handle(const lcm::ReceiveBuffer* rbuf, const std::string& channel) override {
     const MessageScope scope(ctx_, rbuf->recv_utime);
-    if (!ctx_->CheckDuplicate(channel, rbuf->data, rbuf->data_size)) return;
+    if (!ctx_->CheckDuplicate(this, channel, rbuf->data, rbuf->data_size)) return;
     int used = -1;
     try {
       used = msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size));
