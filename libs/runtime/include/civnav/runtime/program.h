@@ -33,7 +33,8 @@
 //   undecodable  does not decode as the channel's type, or not to its exact length
 //   nan, size, value  fails Validate() (validate.h)
 //   duplicate    byte-identical to one of the last `duplicate_window` messages on its channel
-//                (remembered as a 64-bit hash and length: a collision is ~1e-17 per pair)
+//                (remembered as a 64-bit FNV-1a hash and the length: with 256 remembered, a
+//                false match has a chance of about 256 / 2^64 = 1.4e-17 per message)
 //   backwards    utime before the last accepted one of the same channel and source
 //   jump         utime more than max_jump_s after it; the channel's clock does not move, so one
 //                bad stamp cannot turn every later message into `backwards`
