@@ -99,7 +99,9 @@ TEST(Program, ProcessesBadLogToTheEndCountingRejections) {
   const std::vector<int64_t> event_times = {1, 5, 7, 8};
   while (const lcm::LogEvent* ev = out.readNextEvent()) {
     EXPECT_EQ(ev->channel, "OUT2");
-    if (n < 4) EXPECT_EQ(ev->timestamp, event_times[n]);
+    if (n < 4) {
+      EXPECT_EQ(ev->timestamp, event_times[n]);
+    }
     displacement_t d;
     ASSERT_GT(d.decode(ev->data, 0, ev->datalen), 0);
     EXPECT_EQ(Validate(d), "");

@@ -284,7 +284,9 @@ TEST(RuntimeRules, ExitStatus) {
     ::testing::internal::CaptureStderr();
     EXPECT_EQ(RunRules(c.args), c.status) << joined;
     const std::string err = ::testing::internal::GetCapturedStderr();
-    if (!c.message.empty()) EXPECT_NE(err.find(c.message), std::string::npos) << joined << err;
+    if (!c.message.empty()) {
+      EXPECT_NE(err.find(c.message), std::string::npos) << joined << err;
+    }
   }
   fs::remove_all(dir);
 }
