@@ -48,6 +48,13 @@ uint64_t Total(const std::map<std::string, uint64_t>& counts) {
   return n;
 }
 
+// A number in %g format with `digits` significant digits.
+std::string Number(double x, int digits = 6) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.*g", digits, x);
+  return buf;
+}
+
 // FNV-1a, 64 bits.
 uint64_t Hash(const void* data, size_t size) {
   uint64_t h = 14695981039346656037ull;
@@ -364,9 +371,7 @@ void Context::SetSummaryField(const std::string& key, const std::string& value) 
 }
 
 void Context::SetSummaryField(const std::string& key, double value) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.3g", value);
-  SetSummaryField(key, std::string(buf));
+  SetSummaryField(key, Number(value, 3));
 }
 
 const std::string& Context::Channel(const std::string& key) const {
@@ -406,9 +411,8 @@ bool Context::CheckTime(const std::string& channel, const std::string& source, i
   const double ahead_s = (static_cast<double>(utime) - static_cast<double>(it->second)) * 1e-6;
   if (ahead_s > settings_.max_jump_s) {
     Reject("jump", channel + " from '" + source + "': utime " + std::to_string(utime) + " is " +
-                       std::to_string(ahead_s) + " s after the previous " +
-                       std::to_string(it->second) +
-                       ", beyond [runtime] max_jump_s = " + std::to_string(settings_.max_jump_s));
+                       Number(ahead_s) + " s after the previous " + std::to_string(it->second) +
+                       ", beyond [runtime] max_jump_s = " + Number(settings_.max_jump_s));
     return false;
   }
   it->second = utime;
