@@ -53,6 +53,15 @@ constexpr int kPlottedModules = 3;
 // The largest image a screen camera may send (pixels); larger ones are rejected unread.
 constexpr int64_t kMaxImagePixels = 4096 * 4096;
 
+// What each module's frames are made of: its own lasers and distance meter.
+std::vector<displacement::FrameComponents> FrameComponentsOf(
+    const displacement::EstimatorSettings& s) {
+  std::vector<displacement::FrameComponents> c;
+  for (const auto& g : s.module_geometry)
+    c.push_back({!g.lasers_b.empty(), !g.lasers_a.empty(), g.distance_meter.has_value()});
+  return c;
+}
+
 bool Finite(const Vector6& p, const Matrix6& c) { return p.allFinite() && c.allFinite(); }
 
 bool Usable(displacement::SolveStatus s) {
@@ -68,8 +77,8 @@ EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& optio
       cameras_{screen::LoadCameraSettings(config, "camera_a"),
                screen::LoadCameraSettings(config, "camera_b")},
       options_(options),
-      assembler_(s_.modules, !s_.geometry.lasers_b.empty(), !s_.geometry.lasers_a.empty(),
-                 window_us_, static_cast<int64_t>(std::llround(s_.pairing_max_latency_s * 1e6))),
+      assembler_(FrameComponentsOf(s_), window_us_,
+                 static_cast<int64_t>(std::llround(s_.pairing_max_latency_s * 1e6))),
       modules_(static_cast<size_t>(s_.modules)),
       epoch_(static_cast<size_t>(s_.modules)),
       solve_plot_(static_cast<size_t>(std::min(s_.modules, kPlottedModules))),
@@ -91,7 +100,6 @@ EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& optio
     config.Fail("camera_a", "", "no laser of station B hits screen A ([laser_b0] is missing)");
   if (cameras_[1] && s_.geometry.lasers_a.empty())
     config.Fail("camera_b", "", "no laser of station A hits screen B ([laser_a0] is missing)");
-
 }
 
 void EstimatorNode::PlotSeries::Add(double t, double a, double b, double c) {
@@ -227,7 +235,14 @@ void EstimatorNode::OnSpots(runtime::Context& ctx, const laser_spots_t& msg) {
 void EstimatorNode::AddPart(runtime::Context& ctx, int module, int64_t utime,
                             const displacement::Observation& part) {
   ready_.clear();
-  assembler_.Add(module, utime, part, &ready_);
+  const displacement::PartStatus st = assembler_.Add(module, utime, part, &ready_);
+  if (st == displacement::PartStatus::kLate)
+    ctx.Reject("late_part", "module " + std::to_string(module) + " utime " + std::to_string(utime) +
+                                ": its frame was already released ([pairing] max_latency_s)");
+  else if (st == displacement::PartStatus::kConflict)
+    ctx.Reject("conflicting_part", "module " + std::to_string(module) + " utime " +
+                                       std::to_string(utime) +
+                                       ": a pending part has the same utime and screen or range");
   for (const auto& f : ready_) Process(ctx, f);
 }
 
