@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <filesystem>
-#include <limits>
 
 #include "civnav/convert/displacement.h"
 #include "civnav/convert/screen.h"
@@ -62,13 +61,6 @@ std::vector<displacement::FrameComponents> FrameComponentsOf(
   return c;
 }
 
-bool Finite(const Vector6& p, const Matrix6& c) { return p.allFinite() && c.allFinite(); }
-
-bool Usable(displacement::SolveStatus s) {
-  return s == displacement::SolveStatus::kConverged ||
-         s == displacement::SolveStatus::kRankDeficient;
-}
-
 }  // namespace
 
 EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& options)
@@ -79,18 +71,14 @@ EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& optio
       options_(options),
       assembler_(FrameComponentsOf(s_), window_us_,
                  static_cast<int64_t>(std::llround(s_.pairing_max_latency_s * 1e6))),
-      modules_(static_cast<size_t>(s_.modules)),
-      epoch_(static_cast<size_t>(s_.modules)),
+      traced_(static_cast<size_t>(s_.modules), false),
+      epochs_(s_.modules, window_us_),
       solve_plot_(static_cast<size_t>(std::min(s_.modules, kPlottedModules))),
       track_plot_(static_cast<size_t>(std::min(s_.modules, kPlottedModules))) {
-  solvers_.reserve(modules_.size());
-  for (int k = 0; k < s_.modules; ++k) {
-    const displacement::ModuleGeometry& g = s_.module_geometry[k];
-    solvers_.emplace_back(g, s_.solver);
-    modules_[k].start = s_.module_start[k];
-    if (s_.ekf_enabled)
-      modules_[k].ekf = std::make_unique<displacement::DisplacementEkf>(g, s_.ekf);
-  }
+  modules_.reserve(static_cast<size_t>(s_.modules));
+  for (int k = 0; k < s_.modules; ++k)
+    modules_.emplace_back(s_.module_geometry[k], s_.module_start[k], s_.solver,
+                          s_.ekf_enabled ? &s_.ekf : nullptr);
   // Screen cameras: one per screen, told apart by their image source, each for a lit screen.
   if (cameras_[0] && cameras_[1] && cameras_[0]->source == cameras_[1]->source)
     config.Fail("camera_b", "source",
@@ -175,35 +163,23 @@ void EstimatorNode::OnImage(runtime::Context& ctx, const image_t& msg) {
   }
   const screen::CameraSettings& camera = *cameras_[cam];
   const auto detections = screen::DetectSpots(*view, camera.homography, camera.detector);
-  // The assignment rule: each laser aimed at this screen has a predicted spot at the module's
-  // latest good estimate; detections and lasers are matched one-to-one by increasing distance
-  // within the camera's gate_m (screen.h). Before the module's first good solve the pose may be
-  // far from the configured start, so the predicted pattern is first moved onto the detections'
-  // centroid (this needs as many detections as lasers; otherwise the image waits for a later one).
+  // The assignment rule: each laser aimed at this screen whose beam meets it has a predicted spot
+  // at the module's latest good estimate, in the module's own geometry; detections and lasers are
+  // matched one-to-one by increasing distance within the camera's gate_m (screen.h). Before the
+  // module's first good solve the predicted pattern is first moved onto the detections' centroid
+  // (module_tracker.h: one detection per predicted laser, or the image waits for a later one).
   const displacement::Screen screen =
       cam == 0 ? displacement::Screen::kA : displacement::Screen::kB;
-  const auto& lasers = cam == 0 ? s_.geometry.lasers_b : s_.geometry.lasers_a;
-  const ModuleState& state = modules_[msg.module];
-  std::vector<Eigen::Vector2d> predicted(lasers.size());
-  for (size_t i = 0; i < lasers.size(); ++i) {
-    if (!displacement::PredictSpot(s_.module_geometry[msg.module], state.start, screen,
-                                   static_cast<int>(i), &predicted[i], nullptr))
-      predicted[i].setConstant(std::numeric_limits<double>::max());
+  std::vector<Eigen::Vector2d> detected_uv(detections.size());
+  for (size_t i = 0; i < detections.size(); ++i) detected_uv[i] = detections[i].uv_m;
+  displacement::LaserPrediction predicted;
+  std::string why;
+  if (!modules_[msg.module].PredictForAssignment(screen, detected_uv, &predicted, &why)) {
+    ctx.Reject("unassigned_spot",
+               "module " + std::to_string(msg.module) + " camera '" + msg.source + "': " + why);
+    return;
   }
-  if (!state.has_estimate && !predicted.empty()) {
-    if (detections.size() != predicted.size()) {
-      ctx.Reject("unassigned_spot", "module " + std::to_string(msg.module) + " camera '" +
-                                        msg.source + "': " + std::to_string(detections.size()) +
-                                        " spots for " + std::to_string(predicted.size()) +
-                                        " lasers before the first solve");
-      return;
-    }
-    Eigen::Vector2d shift = Eigen::Vector2d::Zero();
-    for (size_t i = 0; i < predicted.size(); ++i) shift += detections[i].uv_m - predicted[i];
-    shift /= static_cast<double>(predicted.size());
-    for (auto& p : predicted) p += shift;
-  }
-  const auto assignment = screen::AssignSpots(predicted, detections, camera.gate_m);
+  const auto assignment = screen::AssignSpots(predicted.uv_m, detections, camera.gate_m);
   for (int d : assignment.unmatched_detections)
     ctx.Reject("unassigned_spot", "module " + std::to_string(msg.module) + " camera '" +
                                       msg.source + "': spot at pixel (" +
@@ -212,7 +188,8 @@ void EstimatorNode::OnImage(runtime::Context& ctx, const image_t& msg) {
                                       ") is not within gate_m of any laser's predicted spot");
   displacement::Observation part;
   for (const auto& [laser, d] : assignment.pairs)
-    part.spots.push_back({screen, laser, detections[d].uv_m, detections[d].sigma_m});
+    part.spots.push_back(
+        {screen, predicted.lasers[laser], detections[d].uv_m, detections[d].sigma_m});
   AddPart(ctx, msg.module, msg.utime, part);
 }
 
@@ -247,23 +224,23 @@ void EstimatorNode::AddPart(runtime::Context& ctx, int module, int64_t utime,
 }
 
 void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& frame) {
-  ModuleState& m = modules_[frame.module];
+  displacement::ModuleTracker& m = modules_[frame.module];
   if (first_utime_ < 0) first_utime_ = frame.utime;
   const double t_s = static_cast<double>(frame.utime - first_utime_) * 1e-6;
+  const std::string where =
+      "module " + std::to_string(frame.module) + " utime " + std::to_string(frame.utime);
 
-  Vector6 estimate;
   // The first solve of each module starts from the configured start: its iterates are the
   // paper's Figure 6 (convergence.csv, convergence.png).
-  const bool trace = convergence_csv_ && !m.traced;
-  const displacement::SolveSummary sum = solvers_[frame.module].Solve(
-      frame.observation, m.start, &estimate, trace ? &trace_ : nullptr);
-  if (!Finite(estimate, sum.covariance)) {  // the solver never does this; nothing NaN leaves
-    ctx.Reject("nan_result", "module " + std::to_string(frame.module) + " utime " +
-                                 std::to_string(frame.utime) + ": non-finite solve");
+  const bool trace = convergence_csv_ && !traced_[frame.module];
+  const auto step = m.Process(frame.observation, frame.utime, trace ? &trace_ : nullptr);
+  if (!step.finite) {  // the solver never does this; nothing NaN leaves
+    ctx.Reject("nan_result", where + ": non-finite solve");
     return;
   }
+  const displacement::SolveSummary& sum = step.solve;
   if (trace) {
-    m.traced = true;
+    traced_[frame.module] = true;
     for (size_t k = 0; k < trace_.size(); ++k) {
       auto r = convergence_csv_->Begin();
       r.Int(frame.utime).Int(frame.module).Int(static_cast<int64_t>(k));
@@ -274,100 +251,56 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   }
   for (int idx : sum.rejected_spot_indices) {
     const auto& spot = frame.observation.spots[idx];
-    ctx.Reject("gated_spot", "module " + std::to_string(frame.module) + " utime " +
-                                 std::to_string(frame.utime) + ": spot of laser " +
-                                 std::to_string(spot.laser) + " on screen " +
+    ctx.Reject("gated_spot", where + ": spot of laser " + std::to_string(spot.laser) +
+                                 " on screen " +
                                  (spot.screen == displacement::Screen::kA ? "A" : "B") +
                                  " failed the chi-square gate");
   }
-  const bool usable = Usable(sum.status);
-  // A failed solve reports its start as the estimate (never NaN). The next frame starts again
-  // from the last good solve; after kMaxFailedSolves failures in a row, from the configured start.
-  if (usable) {
-    m.start = estimate;
-    m.has_estimate = true;
-    m.failed_solves = 0;
-  } else if (++m.failed_solves >= kMaxFailedSolves) {
-    m.start = s_.module_start[frame.module];
-    m.has_estimate = false;
-  }
-  ctx.Publish(ctx.Channel("displacement"),
-              convert::ToDisplacementMessage(frame.utime, "solve", frame.module, estimate, sum));
+  ctx.Publish(
+      ctx.Channel("displacement"),
+      convert::ToDisplacementMessage(frame.utime, "solve", frame.module, step.estimate, sum));
   if (poses_csv_)
-    PoseRow(poses_csv_.get(), frame.utime, frame.module, estimate, sum.iterations,
+    PoseRow(poses_csv_.get(), frame.utime, frame.module, step.estimate, sum.iterations,
             displacement::ToString(sum.status), sum.covariance);
-  if (usable) {
+  if (step.usable) {
     if (frame.module < kPlottedModules)
-      solve_plot_[frame.module].Add(t_s, estimate[displacement::kX], estimate[displacement::kY],
-                                    estimate[displacement::kPsi]);
-    AddToEpoch(ctx, frame.utime, frame.module, estimate, sum.covariance);
+      solve_plot_[frame.module].Add(t_s, step.estimate[displacement::kX],
+                                    step.estimate[displacement::kY],
+                                    step.estimate[displacement::kPsi]);
+    std::optional<int64_t> abandoned;
+    const auto epoch =
+        epochs_.Add(frame.utime, frame.module, step.estimate, sum.covariance, &abandoned);
+    if (abandoned) LogDebug("chain: epoch " + std::to_string(*abandoned) + " incomplete, skipped");
+    if (epoch) CloseEpoch(ctx, *epoch);
   } else {
     LogDebug("module " + std::to_string(frame.module) + ": " + sum.BriefReport());
   }
 
-  if (m.ekf) {
-    if (!m.ekf->initialized()) {
-      if (sum.status == displacement::SolveStatus::kConverged)
-        m.ekf->Initialize(estimate, sum.covariance, frame.utime);
-    } else {
-      const auto u = m.ekf->Update(frame.observation, frame.utime);
-      if (u.spots_rejected > 0)
-        ctx.Reject("gated_spot", "module " + std::to_string(frame.module) + " utime " +
-                                     std::to_string(frame.utime) + ": EKF gated " +
-                                     std::to_string(u.spots_rejected) + " spots");
-      // An EKF that takes no spot for kMaxFailedUpdates frames while the solves converge has
-      // lost the structure (a jump larger than its gate): start it again from the solve.
-      m.failed_updates = u.accepted ? 0 : m.failed_updates + 1;
-      if (m.failed_updates >= kMaxFailedUpdates &&
-          sum.status == displacement::SolveStatus::kConverged) {
-        LogWarn("module " + std::to_string(frame.module) + " utime " + std::to_string(frame.utime) +
-                ": EKF re-initialised from the solve after " + std::to_string(m.failed_updates) +
-                " updates without a spot");
-        m.ekf->Initialize(estimate, sum.covariance, frame.utime);
-        m.failed_updates = 0;
-      }
-    }
-    if (m.ekf->initialized() && Finite(m.ekf->state(), m.ekf->covariance())) {
-      ctx.Publish(ctx.Channel("track"),
-                  convert::ToDisplacementMessage(frame.utime, "ekf", frame.module, m.ekf->state(),
-                                                 m.ekf->covariance()));
-      if (tracks_csv_)
-        PoseRow(tracks_csv_.get(), frame.utime, frame.module, m.ekf->state(), 1, "tracking",
-                m.ekf->covariance());
-      if (frame.module < kPlottedModules)
-        track_plot_[frame.module].Add(t_s, m.ekf->state()[displacement::kX],
-                                      m.ekf->state()[displacement::kY],
-                                      m.ekf->state()[displacement::kPsi]);
-    }
+  if (step.ekf_update && step.ekf_update->spots_rejected > 0)
+    ctx.Reject("gated_spot",
+               where + ": EKF gated " + std::to_string(step.ekf_update->spots_rejected) + " spots");
+  if (step.ekf_restarted)
+    LogWarn(where + ": EKF re-initialised from the solve after " +
+            std::to_string(displacement::ModuleTracker::kMaxFailedUpdates) +
+            " updates without a spot");
+  if (step.tracked) {
+    const displacement::DisplacementEkf& ekf = *m.ekf();
+    ctx.Publish(ctx.Channel("track"),
+                convert::ToDisplacementMessage(frame.utime, "ekf", frame.module, ekf.state(),
+                                               ekf.covariance()));
+    if (tracks_csv_)
+      PoseRow(tracks_csv_.get(), frame.utime, frame.module, ekf.state(), 1, "tracking",
+              ekf.covariance());
+    if (frame.module < kPlottedModules)
+      track_plot_[frame.module].Add(t_s, ekf.state()[displacement::kX],
+                                    ekf.state()[displacement::kY], ekf.state()[displacement::kPsi]);
   }
 }
 
-void EstimatorNode::AddToEpoch(runtime::Context& ctx, int64_t utime, int module,
-                               const Vector6& pose, const Matrix6& cov) {
-  if (epoch_utime_ && (utime - *epoch_utime_ > window_us_ || epoch_[module].present)) {
-    // A new epoch began before the last one had every module: that one cannot be chained.
-    LogDebug("chain: epoch " + std::to_string(*epoch_utime_) + " incomplete, skipped");
-    for (auto& e : epoch_) e.present = false;
-    epoch_utime_.reset();
-  }
-  if (!epoch_utime_) epoch_utime_ = utime;
-  epoch_[module] = {true, pose, cov};
-  for (const auto& e : epoch_)
-    if (!e.present) return;
-  CloseEpoch(ctx);
-}
-
-void EstimatorNode::CloseEpoch(runtime::Context& ctx) {
-  std::vector<Vector6> poses;
-  std::vector<Matrix6> covs;
-  for (const auto& e : epoch_) {
-    poses.push_back(e.pose);
-    covs.push_back(e.covariance);
-  }
-  const int64_t utime = *epoch_utime_;
-  const auto stations = displacement::ComposeChain(poses, covs, s_.mounts);
-  for (auto& e : epoch_) e.present = false;
-  epoch_utime_.reset();
+void EstimatorNode::CloseEpoch(runtime::Context& ctx,
+                               const displacement::EpochGrouper::Epoch& epoch) {
+  const int64_t utime = epoch.utime;
+  const auto stations = displacement::ComposeChain(epoch.poses, epoch.covariances, s_.mounts);
 
   ctx.Publish(ctx.Channel("chain"), convert::ToChainMessage(utime, "solve", stations));
   if (!reference_ && utime >= s_.reference_utime) {
@@ -384,29 +317,22 @@ void EstimatorNode::CloseEpoch(runtime::Context& ctx) {
       r.End();
     }
     if (!reference_) continue;
-    // Displacement from the reference epoch, in station 0's frame: translation difference, and
-    // the rotation ref_R^T R in the paper's angles. Reference and present are independent epochs.
-    const auto& ref = (*reference_)[k];
-    const Eigen::Isometry3d T_ref = displacement::toTransform(ref.pose);
-    const Eigen::Isometry3d T_now = displacement::toTransform(st.pose);
-    Eigen::Isometry3d rot = Eigen::Isometry3d::Identity();
-    rot.linear() = T_ref.linear().transpose() * T_now.linear();
-    const Vector6 drot = displacement::fromTransform(rot);
-    const Eigen::Vector3d dt = T_now.translation() - T_ref.translation();
-    // The reference epoch's own row is exactly zero, with zero sigma.
+    // Displacement from the reference epoch (chain.h StationDisplacement): translation change in
+    // station 0's frame, rotation ref_R^T R in the paper's angles, covariance propagated from both
+    // (independent) epochs. The reference epoch's own row is exactly zero, with zero sigma.
     const bool is_reference = utime == reference_epoch_utime_;
-    const Matrix6 var = is_reference ? Matrix6::Zero() : Matrix6(st.covariance + ref.covariance);
+    displacement::StationPose d;
+    if (!is_reference) d = displacement::StationDisplacement((*reference_)[k], st);
     if (displacement_csv_) {
       auto r = displacement_csv_->Begin();
       r.Str(UtimeToIso8601(utime)).Int(utime).Int(static_cast<int64_t>(k));
-      for (int i = 0; i < 3; ++i) r.Real(dt[i] * 1e3);
-      for (int i = 3; i < 6; ++i) r.Real(drot[i] * 1e3);
-      for (int i = 0; i < 6; ++i) r.Real(std::sqrt(std::max(0.0, var(i, i))) * 1e3);
+      for (int i = 0; i < 6; ++i) r.Real(d.pose[i] * 1e3);
+      for (int i = 0; i < 6; ++i) r.Real(std::sqrt(std::max(0.0, d.covariance(i, i))) * 1e3);
       r.End();
     }
     if (k + 1 == stations.size()) {
-      station_plot_.Add(static_cast<double>(utime - first_utime_) * 1e-6, dt[0] * 1e3, dt[1] * 1e3,
-                        dt[2] * 1e3);
+      station_plot_.Add(static_cast<double>(utime - first_utime_) * 1e-6, d.pose[0] * 1e3,
+                        d.pose[1] * 1e3, d.pose[2] * 1e3);
     }
   }
 }

@@ -11,6 +11,7 @@
 #include "civnav/core/csv.h"
 #include "civnav/displacement/config_io.h"
 #include "civnav/displacement/frame_assembler.h"
+#include "civnav/displacement/module_tracker.h"
 #include "civnav/runtime/program.h"
 #include "civnav/screen/config_io.h"
 
@@ -26,19 +27,6 @@ class EstimatorNode : public runtime::Node {
   void Finish(runtime::Context& ctx) override;
 
  private:
-  struct ModuleState {
-    displacement::Vector6 start;
-    bool traced = false;        // the first solve's iterates go to convergence.csv
-    bool has_estimate = false;  // `start` is the last good solve, not the configured start
-    int failed_solves = 0;      // in a row; after kMaxFailedSolves the start is reset
-    int failed_updates = 0;     // EKF updates in a row that took no spot; re-initialised after
-    std::unique_ptr<displacement::DisplacementEkf> ekf;
-  };
-  struct EpochEntry {
-    bool present = false;
-    displacement::Vector6 pose;
-    displacement::Matrix6 covariance;
-  };
   // Three quantities over time for a PNG, bounded for long live runs: past kMaxPoints samples
   // every other one is dropped and the sampling stride doubles.
   struct PlotSeries {
@@ -55,26 +43,20 @@ class EstimatorNode : public runtime::Node {
   void AddPart(runtime::Context& ctx, int module, int64_t utime,
                const displacement::Observation& part);
   void Process(runtime::Context& ctx, const displacement::Frame& frame);
-  void AddToEpoch(runtime::Context& ctx, int64_t utime, int module,
-                  const displacement::Vector6& pose, const displacement::Matrix6& cov);
-  void CloseEpoch(runtime::Context& ctx);
+  void CloseEpoch(runtime::Context& ctx, const displacement::EpochGrouper::Epoch& epoch);
   void WritePlots() const;
-
-  static constexpr int kMaxFailedSolves = 3;
-  static constexpr int kMaxFailedUpdates = 5;
 
   displacement::EstimatorSettings s_;
   int64_t window_us_;
   std::optional<screen::CameraSettings> cameras_[2];  // behind screen A, behind screen B
   runtime::Options options_;
-  std::vector<displacement::Solver> solvers_;  // one per module (its own geometry)
   displacement::FrameAssembler assembler_;
-  std::vector<ModuleState> modules_;
+  std::vector<displacement::ModuleTracker> modules_;  // one per module (its own geometry)
+  std::vector<bool> traced_;  // the module's first solve's iterates went to convergence.csv
   std::vector<displacement::Frame> ready_;
 
-  // The chain is composed per epoch: one solve of every module within the pairing window.
-  std::optional<int64_t> epoch_utime_;
-  std::vector<EpochEntry> epoch_;
+  // The chain is composed per epoch: one usable solve of every module within the pairing window.
+  displacement::EpochGrouper epochs_;
   std::optional<std::vector<displacement::StationPose>> reference_;
   int64_t reference_epoch_utime_ = -1;
 

@@ -6,4 +6,5 @@ civnav_add_library(displacement
     src/chain.cpp
     src/config_io.cpp
     src/frame_assembler.cpp
+    src/module_tracker.cpp
   PUBLIC_DEPS Eigen3::Eigen civnav::core)

@@ -64,6 +64,44 @@ Vector6 ComposePoses(const Vector6& a, const Eigen::Isometry3d& M, const Vector6
   return c;
 }
 
+Vector6 DisplacementBetween(const Vector6& ref, const Vector6& now, Matrix6* J_ref,
+                            Matrix6* J_now) {
+  internal::PoseFrame fr, fn;
+  internal::MakePoseFrame(ref, &fr);
+  internal::MakePoseFrame(now, &fn);
+  Eigen::Isometry3d rot = Eigen::Isometry3d::Identity();
+  const Eigen::Matrix3d Rd = fr.R.transpose() * fn.R;
+  rot.linear() = Rd;
+  Vector6 d = fromTransform(rot);
+  d.head<3>() = fn.t - fr.t;
+  if (!J_ref && !J_now) return d;
+  // Body perturbations of Rd: Rd^T dRd = Rd^T dR_ref^T R_now (reference) or R_now^T dR_now (now),
+  // mapped to angle changes by the inverse angle-rate map at d.
+  const Eigen::Matrix3d Einv = AngleRateMap(d).inverse();
+  if (J_ref) {
+    J_ref->setZero();
+    J_ref->topLeftCorner<3, 3>() = -Eigen::Matrix3d::Identity();
+    for (int k = 0; k < 3; ++k)
+      J_ref->block<3, 1>(3, 3 + k) = Einv * Vee(Rd.transpose() * fr.dR[k].transpose() * fn.R);
+  }
+  if (J_now) {
+    J_now->setZero();
+    J_now->topLeftCorner<3, 3>().setIdentity();
+    for (int k = 0; k < 3; ++k)
+      J_now->block<3, 1>(3, 3 + k) = Einv * Vee(fn.R.transpose() * fn.dR[k]);
+  }
+  return d;
+}
+
+StationPose StationDisplacement(const StationPose& ref, const StationPose& now) {
+  Matrix6 Jr, Jn;
+  StationPose d;
+  d.pose = DisplacementBetween(ref.pose, now.pose, &Jr, &Jn);
+  const Matrix6 C = Jr * ref.covariance * Jr.transpose() + Jn * now.covariance * Jn.transpose();
+  d.covariance = 0.5 * (C + C.transpose());
+  return d;
+}
+
 std::vector<StationPose> ComposeChain(const std::vector<Vector6>& module_poses,
                                       const std::vector<Matrix6>& module_covariances,
                                       const std::vector<Eigen::Isometry3d>& mounts) {

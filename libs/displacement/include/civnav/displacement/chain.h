@@ -30,4 +30,13 @@ std::vector<StationPose> ComposeChain(const std::vector<Vector6>& module_poses,
 Vector6 ComposePoses(const Vector6& a, const Eigen::Isometry3d& M, const Vector6& b, Matrix6* J_a,
                      Matrix6* J_b);
 
+// The change of a station between a reference epoch and now, both 0_T_station:
+//   d = [t_now - t_ref, angles(R_ref^T R_now)]
+// (translation in station 0's frame, rotation in the reference's, paper's angles), and its
+// Jacobians dd/dref and dd/dnow (either may be null). Valid away from phi = +-pi/2.
+Vector6 DisplacementBetween(const Vector6& ref, const Vector6& now, Matrix6* J_ref, Matrix6* J_now);
+
+// d and its covariance J_ref C_ref J_ref^T + J_now C_now J_now^T, for independent epochs.
+StationPose StationDisplacement(const StationPose& ref, const StationPose& now);
+
 }  // namespace civnav::displacement
