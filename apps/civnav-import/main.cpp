@@ -2,10 +2,12 @@
 //
 //   civnav-import spots FILE.csv --out URL|PATH [--channel NAME]
 //
-// `spots`: a CSV with the header utime,module,screen,laser,u_m,v_m (one spot per row; `screen` is
-// A or B, `laser` the index in config order of the emitting laser on the other station, u_m and
-// v_m the spot in the screen station's frame) becomes laser_spots_t messages on CIVNAV_SPOTS, one
-// per run of consecutive rows with the same utime and module. `--out` is an LCM URL
+// `spots`: a CSV with the header utime,module,screen,laser,u_m,v_m[,sigma_m] (one spot per row;
+// `screen` is A or B, `laser` the index in config order of the emitting laser on the other
+// station, u_m and v_m the spot in the screen station's frame; the optional sigma_m is the 1-sigma
+// of each coordinate in metres, 0 or empty for the estimator's [geometry] spot_sigma_m) becomes
+// laser_spots_t messages on CIVNAV_SPOTS, one per run of consecutive rows with the same utime and
+// module. `--out` is an LCM URL
 // (`file://x.lcmlog?mode=w`, `udpm://...`) or a plain path, written as an LCM log whose event
 // timestamps are the messages' utimes. Every importer writes non-decreasing utime per channel and
 // strictly increasing utime per module: when a source's clock repeats or goes backwards, it and
@@ -24,6 +26,7 @@
 #include <optional>
 
 #include "civnav/core/csv.h"
+#include "civnav/displacement/solver.h"
 #include "civnav/runtime/program.h"
 
 namespace {
@@ -94,6 +97,7 @@ int ImportSpots(const std::string& path, const std::string& out_target,
       return 2;
     }
   }
+  const int sigma_col = csv.Column("sigma_m");  // optional
   Output out(out_target);
   uint64_t rows = 0, skipped = 0, messages = 0, restamped = 0;
   std::optional<civnav::laser_spots_t> msg;
@@ -164,6 +168,15 @@ int ImportSpots(const std::string& path, const std::string& out_target,
       reject("v_m '" + f[col[5]] + "' is not a finite number");
       continue;
     }
+    double sigma = 0;  // the estimator's configured default
+    if (sigma_col >= 0 && !f[sigma_col].empty() &&
+        (!ParseReal(f[sigma_col], &sigma) ||
+         (sigma != 0 && !civnav::displacement::SigmaInRange(sigma)))) {
+      reject("sigma_m '" + f[sigma_col] + "' is neither 0 nor a sigma in [" +
+             std::to_string(civnav::displacement::kMinSigmaM) + ", " +
+             std::to_string(civnav::displacement::kMaxSigmaM) + "] m");
+      continue;
+    }
     if (msg && (source_utime != utime || msg->module != module)) flush();
     if (!msg) {
       msg.emplace();
@@ -190,7 +203,7 @@ int ImportSpots(const std::string& path, const std::string& out_target,
     }
     s.u_m = u;
     s.v_m = v;
-    s.sigma_m = 0;  // the estimator's configured default
+    s.sigma_m = sigma;
     msg->spots.push_back(s);
   }
   flush();
@@ -205,7 +218,7 @@ int ImportSpots(const std::string& path, const std::string& out_target,
 int main(int argc, char** argv) {
   const std::string usage =
       "Usage: civnav-import spots FILE.csv --out URL|PATH [--channel NAME]\n"
-      "  spots   CSV with header utime,module,screen,laser,u_m,v_m -> laser_spots_t\n"
+      "  spots   CSV with header utime,module,screen,laser,u_m,v_m[,sigma_m] -> laser_spots_t\n"
       "          (default channel CIVNAV_SPOTS)\n"
       "  --out   an LCM URL (file://x.lcmlog?mode=w, udpm://...) or a plain path (an LCM log)\n";
   if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <random>
 #include <sstream>
 
 #include <civnav/chain_t.hpp>
@@ -17,7 +18,9 @@
 #include <civnav/laser_spots_t.hpp>
 
 #include "civnav/convert/displacement.h"
+#include "civnav/core/chi2.h"
 #include "civnav/core/csv.h"
+#include "civnav/displacement/kinematics.h"
 
 namespace {
 
@@ -422,7 +425,7 @@ TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
       {"window_s = 0.02", "window_s = 0.02\nwindow_s = 0.03", "[pairing] window_s: repeated key"},
       {"window_s = 0.02", "window_s = 1e13", "[pairing] window_s:"},
       {"source = screen_b_cam", "source = screen_a_cam", "[camera_b] source: is the same"},
-      {"spot_sigma_m = 0.001", "spot_sigma_m = 1e300", "[geometry] spot_sigma_m:"},
+      {"spot_sigma_m = 0.00057735", "spot_sigma_m = 1e300", "[geometry] spot_sigma_m:"},
   };
   for (const auto& c : cases) {
     std::string t = text;
@@ -483,6 +486,153 @@ TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
   // 900 went back 100 us behind 1000: it and every later message move by +101 us.
   EXPECT_EQ(utimes, (std::vector<int64_t>{1000, 1001, 1401, 1501}));
   EXPECT_EQ(counts, (std::vector<int>{4, 1, 1, 1}));
+}
+
+// Spots made outside civnav's simulator: written here by hand with PredictSpot at known poses and
+// seeded uniform +-1 mm noise (the paper's), imported by civnav-import and solved by the
+// estimator with the paper config. Mean NEES over the frames (z is true at the nominal distance,
+// so its error is zero and the 6-dof NEES counts the 5 determined directions) must lie in the
+// 99.9% band of 5 dof, with the sigma from the config (no sigma_m column) or from the column.
+class ImportedSpots : public ::testing::Test {
+ protected:
+  static constexpr int kFrames = 200;
+  static constexpr double kA = 0.001;
+
+  static civnav::displacement::Vector6 Truth(int k) {
+    civnav::displacement::Vector6 p;
+    p << 0.1 + 0.01 * std::sin(0.1 * k), 1.02 - 0.002 * std::cos(0.07 * k), 100, 0.001, 0.002,
+        0.003 + 0.001 * std::sin(0.05 * k);
+    return p;
+  }
+  static int64_t Utime(int k) { return 1700000000000000 + 100000LL * k; }
+
+  // The CSV; sigma_column: "" for none, else the value written in each row.
+  static void WriteCsv(const std::string& path, const std::string& sigma_column) {
+    using civnav::displacement::Screen;
+    const auto g = civnav::displacement::ModuleGeometry::Paper();
+    std::mt19937 rng(2010);
+    std::uniform_real_distribution<double> u(-kA, kA);
+    std::ofstream out(path);
+    out << "utime,module,screen,laser,u_m,v_m" << (sigma_column.empty() ? "" : ",sigma_m") << "\n";
+    out.precision(17);
+    for (int k = 0; k < kFrames; ++k)
+      for (Screen screen : {Screen::kA, Screen::kB})
+        for (int laser = 0; laser < 2; ++laser) {
+          Eigen::Vector2d uv;
+          ASSERT_TRUE(civnav::displacement::PredictSpot(g, Truth(k), screen, laser, &uv, nullptr));
+          out << Utime(k) << ",0," << (screen == Screen::kA ? "A" : "B") << "," << laser << ","
+              << uv.x() + u(rng) << "," << uv.y() + u(rng);
+          if (!sigma_column.empty()) out << "," << sigma_column;
+          out << "\n";
+        }
+  }
+
+  // Imports csv, runs the estimator with config, returns the mean NEES of the usable solves.
+  static double MeanNees(const Dir& d, const std::string& csv, const std::string& config,
+                         int* usable) {
+    std::string out;
+    EXPECT_EQ(RunCmd(std::string(IMPORT_EXE) + " spots " + (d / csv) + " --out " + (d / "s.lcmlog"),
+                     &out),
+              0)
+        << out;
+    EXPECT_NE(out.find("messages 200, skipped 0, restamped 0"), std::string::npos) << out;
+    fs::remove_all(d / "res");
+    EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + config + " --in 'file://" +
+                         (d / "s.lcmlog") + "?speed=0' --out 'file://" + (d / "o.lcmlog") +
+                         "?mode=w' --results " + (d / "res"),
+                     &out),
+              0)
+        << out;
+    civnav::CsvReader poses(d / "res/poses.csv");
+    std::vector<std::string> f;
+    double sum = 0;
+    *usable = 0;
+    int k = 0;
+    while (poses.Next(&f)) {
+      EXPECT_EQ(std::stoll(f[0]), Utime(k));
+      const std::string status = f[poses.Column("status")];
+      if (status == "CONVERGED" || status == "RANK_DEFICIENT") {
+        civnav::displacement::Vector6 e;
+        civnav::displacement::Matrix6 c;
+        for (int i = 0; i < 6; ++i) e[i] = std::stod(f[2 + i]) - Truth(k)[i];
+        int col = 10;
+        for (int i = 0; i < 6; ++i)
+          for (int j = i; j < 6; ++j) c(i, j) = c(j, i) = std::stod(f[col++]);
+        sum += e.dot(c.ldlt().solve(e));
+        ++*usable;
+      }
+      ++k;
+    }
+    EXPECT_EQ(k, kFrames);
+    return *usable > 0 ? sum / *usable : 0.0;
+  }
+
+  static std::string ConfigWithSigma(const Dir& d, const std::string& sigma) {
+    std::ifstream in(Source("config/displacement_paper.ini"));
+    std::stringstream s;
+    s << in.rdbuf();
+    std::string text = s.str();
+    const std::string key = "spot_sigma_m = 0.00057735";
+    const auto pos = text.find(key);
+    EXPECT_NE(pos, std::string::npos);
+    text.replace(pos, key.size(), "spot_sigma_m = " + sigma);
+    WriteFile(d / ("paper_" + sigma + ".ini"), text);
+    return d / ("paper_" + sigma + ".ini");
+  }
+
+  // The 99.9% band of the mean of n chi-square(5) values.
+  static void ExpectConsistent(double nees, int n) {
+    EXPECT_GT(nees, civnav::ChiSquareQuantile(0.0005, 5.0 * n) / n) << n;
+    EXPECT_LT(nees, civnav::ChiSquareQuantile(0.9995, 5.0 * n) / n) << n;
+  }
+};
+
+TEST_F(ImportedSpots, NeesWithoutASigmaColumnThroughThePaperConfig) {
+  Dir d("nees_plain");
+  WriteCsv(d / "spots.csv", "");
+  int usable = 0;
+  const double nees = MeanNees(d, "spots.csv", Source("config/displacement_paper.ini"), &usable);
+  EXPECT_EQ(usable, kFrames);
+  RecordProperty("mean_nees", std::to_string(nees));
+  ExpectConsistent(nees, usable);
+  // The old default (1 mm for +-1 mm uniform noise) makes the variance three times too large.
+  const double old = MeanNees(d, "spots.csv", ConfigWithSigma(d, "0.001"), &usable);
+  RecordProperty("mean_nees_old_default", std::to_string(old));
+  EXPECT_NEAR(old, nees / 3.0, 0.05 * nees);
+  EXPECT_LT(old, civnav::ChiSquareQuantile(0.0005, 5.0 * usable) / usable);
+}
+
+TEST_F(ImportedSpots, NeesWithASigmaColumnOverridesTheConfig) {
+  Dir d("nees_sigma");
+  WriteCsv(d / "spots.csv", "0.000577350269");
+  int usable = 0;
+  // The config's default is wrong on purpose: each spot's own sigma_m wins.
+  const double nees = MeanNees(d, "spots.csv", ConfigWithSigma(d, "0.001"), &usable);
+  EXPECT_EQ(usable, kFrames);
+  RecordProperty("mean_nees", std::to_string(nees));
+  ExpectConsistent(nees, usable);
+  // A bad sigma is a reported row, not a silent default.
+  WriteFile(d / "bad.csv",
+            "utime,module,screen,laser,u_m,v_m,sigma_m\n"
+            "1000,0,A,0,0.1,-0.02,0.0005\n1000,0,A,1,0.1,-0.12,-1\n1000,0,B,0,-0.1,-0.02,\n"
+            "1000,0,B,1,-0.1,-0.12,nan\n");
+  std::string out;
+  ASSERT_EQ(
+      RunCmd(std::string(IMPORT_EXE) + " spots " + (d / "bad.csv") + " --out " + (d / "b.lcmlog"),
+             &out),
+      0)
+      << out;
+  EXPECT_NE(out.find("bad.csv:3: sigma_m '-1'"), std::string::npos) << out;
+  EXPECT_NE(out.find("bad.csv:5: sigma_m 'nan'"), std::string::npos) << out;
+  EXPECT_NE(out.find("rows 4, messages 1, skipped 2"), std::string::npos) << out;
+  lcm::LogFile log(d / "b.lcmlog", "r");
+  const lcm::LogEvent* ev = log.readNextEvent();
+  ASSERT_NE(ev, nullptr);
+  civnav::laser_spots_t m;
+  ASSERT_GT(m.decode(ev->data, 0, ev->datalen), 0);
+  ASSERT_EQ(m.n_spots, 2);
+  EXPECT_DOUBLE_EQ(m.spots[0].sigma_m, 0.0005);
+  EXPECT_DOUBLE_EQ(m.spots[1].sigma_m, 0.0);  // empty: the estimator's default
 }
 
 TEST(Programs, VersionAndHelp) {
