@@ -4,5 +4,6 @@ add_subdirectory(plot)          # PNG plots drawn with OpenCV
 add_subdirectory(displacement)  # dual laser-vision kinematics, solvers, EKF, chains
 add_subdirectory(screen)        # screen cameras: spot detection, homography
 add_subdirectory(sim)           # simulators with ground truth
+add_subdirectory(eval)          # scoring estimates against ground truth (NEES, bands)
 add_subdirectory(convert)       # LCM messages <-> library types
 add_subdirectory(runtime)       # the LCM program loop every program shares

@@ -21,6 +21,7 @@
 
 #include "civnav/convert/displacement.h"
 #include "civnav/core/csv.h"
+#include "civnav/eval/scoring.h"
 #include "civnav/plot/plot.h"
 #include "civnav/runtime/program.h"
 
@@ -122,59 +123,7 @@ void Read(const std::string& path, bool truth, const Channels& ch, Logs* logs, u
   }
 }
 
-// Chi-square quantiles for the 95% two-sided band of the mean NEES over N samples of d dof:
-// N * mean ~ chi2(N d); Wilson-Hilferty approximation.
-std::pair<double, double> NeesBand(int dof, size_t n) {
-  const double k = static_cast<double>(dof) * static_cast<double>(n);
-  const double a = 2.0 / (9.0 * k);
-  auto quantile = [&](double z) { return k * std::pow(1 - a + z * std::sqrt(a), 3); };
-  return {quantile(-1.959964) / static_cast<double>(n),
-          quantile(1.959964) / static_cast<double>(n)};
-}
-
-struct Stats {
-  explicit Stats(std::string n) : name(std::move(n)) {}
-  std::string name;
-  size_t n = 0;
-  Vector6 sum_sq = Vector6::Zero();
-  Vector6 sum = Vector6::Zero();
-  Vector6 sum_var = Vector6::Zero();
-  double nees5 =
-      0;  // x, y, theta, phi, psi: all but z, which the parallel beams leave to its prior
-  double nees6 = 0;
-  std::vector<double> t_s;
-  std::vector<Vector6> err, sigma;
-
-  void Add(double t, const Vector6& e, const Matrix6& c) {
-    ++n;
-    sum += e;
-    sum_sq += e.cwiseProduct(e);
-    for (int i = 0; i < 6; ++i) sum_var[i] += c(i, i);
-    // The five parameters other than z, conditioned on z's error (the Schur complement): the
-    // simulator holds the true z at the prior's mean, so z's error is known to be ~0.
-    const int idx[5] = {0, 1, 3, 4, 5};
-    Eigen::Matrix<double, 5, 5> c5;
-    Eigen::Matrix<double, 5, 1> e5, cz;
-    for (int i = 0; i < 5; ++i) {
-      e5[i] = e[idx[i]];
-      cz[i] = c(idx[i], 2);
-      for (int j = 0; j < 5; ++j) c5(i, j) = c(idx[i], idx[j]);
-    }
-    if (c(2, 2) > 0) {
-      c5 -= cz * cz.transpose() / c(2, 2);
-      e5 -= cz * (e[2] / c(2, 2));
-    }
-    nees5 += e5.dot(c5.ldlt().solve(e5));
-    nees6 += e.dot(c.ldlt().solve(e));
-    t_s.push_back(t);
-    err.push_back(e);
-    Vector6 s;
-    for (int i = 0; i < 6; ++i) s[i] = std::sqrt(std::max(0.0, c(i, i)));
-    sigma.push_back(s);
-  }
-  double Rmse(int i) const { return n ? std::sqrt(sum_sq[i] / n) : NAN; }
-  double MeanSigma(int i) const { return n ? std::sqrt(sum_var[i] / n) : NAN; }
-};
+using civnav::eval::ErrorStats;
 
 std::string Num(double v) {
   std::ostringstream s;
@@ -182,36 +131,37 @@ std::string Num(double v) {
   return s.str();
 }
 
-void WriteStats(const std::vector<const Stats*>& all, civnav::CsvWriter* csv, std::ostream& md) {
+void WriteStats(const std::vector<const ErrorStats*>& all, civnav::CsvWriter* csv,
+                std::ostream& md) {
   md << "| estimate | frames | parameter | RMSE | mean error | RMS reported sigma | RMSE / sigma "
         "|\n"
         "|---|---|---|---|---|---|---|\n";
-  for (const Stats* s : all) {
+  for (const ErrorStats* s : all) {
     for (int i = 0; i < 6; ++i) {
-      const double mean = s->n ? s->sum[i] / s->n : NAN;
-      md << "| " << s->name << " | " << s->n << " | " << kNames[i] << " (" << kUnits[i] << ") | "
-         << Num(s->Rmse(i)) << " | " << Num(mean) << " | " << Num(s->MeanSigma(i)) << " | "
-         << Num(s->Rmse(i) / s->MeanSigma(i)) << " |\n";
+      const double mean = s->MeanError(i);
+      md << "| " << s->name() << " | " << s->n() << " | " << kNames[i] << " (" << kUnits[i]
+         << ") | " << Num(s->Rmse(i)) << " | " << Num(mean) << " | " << Num(s->RmsSigma(i)) << " | "
+         << Num(s->Rmse(i) / s->RmsSigma(i)) << " |\n";
       csv->Begin()
-          .Str(s->name)
-          .Int(static_cast<int64_t>(s->n))
+          .Str(s->name())
+          .Int(static_cast<int64_t>(s->n()))
           .Str(kNames[i])
           .Real(s->Rmse(i))
           .Real(mean)
-          .Real(s->MeanSigma(i))
+          .Real(s->RmsSigma(i))
           .End();
     }
   }
   md << "\n| estimate | mean NEES (all but z, given z; 5 dof) | 95% band | mean NEES (6 dof) | 95% "
         "band |\n"
         "|---|---|---|---|---|\n";
-  for (const Stats* s : all) {
-    if (s->n == 0) continue;
-    const auto b5 = NeesBand(5, s->n);
-    const auto b6 = NeesBand(6, s->n);
-    const double m5 = s->nees5 / s->n;
-    const double m6 = s->nees6 / s->n;
-    md << "| " << s->name << " | " << Num(m5)
+  for (const ErrorStats* s : all) {
+    if (s->n() == 0) continue;
+    const auto b5 = civnav::eval::NeesBand(5, s->n());
+    const auto b6 = civnav::eval::NeesBand(6, s->n());
+    const double m5 = s->MeanNeesGivenZ();
+    const double m6 = s->MeanNees();
+    md << "| " << s->name() << " | " << Num(m5)
        << (m5 >= b5.first && m5 <= b5.second ? " (in)" : " (OUT)") << " | [" << Num(b5.first)
        << ", " << Num(b5.second) << "] | " << Num(m6)
        << (m6 >= b6.first && m6 <= b6.second ? " (in)" : " (OUT)") << " | [" << Num(b6.first)
@@ -223,7 +173,8 @@ void WriteStats(const std::vector<const Stats*>& all, civnav::CsvWriter* csv, st
         "at the nominal distance, which pulls the 6-dof mean towards 5).\n\n";
 }
 
-void PlotErrors(const Stats& a, const Stats* b, const std::string& title, const std::string& path) {
+void PlotErrors(const ErrorStats& a, const ErrorStats* b, const std::string& title,
+                const std::string& path) {
   civnav::plot::Figure fig;
   fig.title = title;
   fig.columns = 2;
@@ -231,16 +182,16 @@ void PlotErrors(const Stats& a, const Stats* b, const std::string& title, const 
     civnav::plot::Axes ax;
     ax.xlabel = "time (s)";
     ax.ylabel = std::string(kNames[i]) + " error (" + kUnits[i] + ")";
-    for (const Stats* s : {&a, b}) {
-      if (s == nullptr || s->n == 0) continue;
+    for (const ErrorStats* s : {&a, b}) {
+      if (s == nullptr || s->n() == 0) continue;
       civnav::plot::Series ser;
-      ser.label = s->name + " (band: +-2 sigma)";
-      ser.x = s->t_s;
+      ser.label = s->name() + " (band: +-2 sigma)";
+      ser.x = s->t_s();
       ser.style = s == &a ? civnav::plot::Style::kPoints : civnav::plot::Style::kLine;
-      for (size_t k = 0; k < s->n; ++k) {
-        ser.y.push_back(s->err[k][i]);
-        ser.band_lo.push_back(-2 * s->sigma[k][i]);
-        ser.band_hi.push_back(2 * s->sigma[k][i]);
+      for (size_t k = 0; k < s->n(); ++k) {
+        ser.y.push_back(s->errors()[k][i]);
+        ser.band_lo.push_back(-2 * s->sigmas()[k][i]);
+        ser.band_hi.push_back(2 * s->sigmas()[k][i]);
       }
       ax.series.push_back(std::move(ser));
     }
@@ -265,7 +216,7 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
   civnav::CsvWriter errors((fs::path(out) / "errors.csv").string(),
                            {"utime", "module", "estimate", "ex_m", "ey_m", "ez_m", "etheta_rad",
                             "ephi_rad", "epsi_rad", "status"});
-  Stats solve_all("solve"), ekf_all("ekf"), solve_m0("solve"), ekf_m0("ekf");
+  ErrorStats solve_all("solve"), ekf_all("ekf"), solve_m0("solve"), ekf_m0("ekf");
   size_t unmatched = 0;
   for (const auto* src : {&logs.solve, &logs.ekf}) {
     const bool is_solve = src == &logs.solve;
@@ -287,13 +238,13 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
     }
   }
 
-  if (solve_all.n == 0 && ekf_all.n == 0)
+  if (solve_all.n() == 0 && ekf_all.n() == 0)
     throw std::runtime_error("no estimate in " + run_path + " matches the truth (channels " +
                              ch.displacement + " and " + ch.track + ", by module and utime)");
   // Chain: every station against the true chain.
   int stations = 0;
   for (const auto& [k, v] : logs.truth_chain) stations = std::max(stations, k.first + 1);
-  std::vector<Stats> per_station;
+  std::vector<ErrorStats> per_station;
   for (int s = 0; s < stations; ++s) per_station.emplace_back("station " + std::to_string(s));
   for (const auto& [key, est] : logs.chain) {
     const auto it = logs.truth_chain.find(key);
@@ -322,7 +273,7 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
 
   if (stations > 1) {
     md << "## Chain: stations relative to station 0\n\n";
-    std::vector<const Stats*> ptrs;
+    std::vector<const ErrorStats*> ptrs;
     for (int s = 1; s < stations; ++s) ptrs.push_back(&per_station[s]);
     civnav::CsvWriter chain_csv(
         (fs::path(out) / "chain_summary.csv").string(),
@@ -339,7 +290,7 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
       rm.x.push_back(s);
       rm.y.push_back(per_station[s].Rmse(1));
       sg.x.push_back(s);
-      sg.y.push_back(per_station[s].MeanSigma(1));
+      sg.y.push_back(per_station[s].RmsSigma(1));
     }
     rm.style = civnav::plot::Style::kLinePoints;
     sg.style = civnav::plot::Style::kLinePoints;
@@ -350,7 +301,7 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
                (fs::path(out) / "chain_end_station.png").string());
     md << "![chain sigma](chain_sigma.png)\n\n![end station](chain_end_station.png)\n";
   }
-  std::cout << "civnav-eval: " << solve_all.n << " solves, " << ekf_all.n << " EKF states, "
+  std::cout << "civnav-eval: " << solve_all.n() << " solves, " << ekf_all.n() << " EKF states, "
             << logs.chain.size() << " chain stations scored; report " << out << "/report.md\n";
   return 0;
 }
