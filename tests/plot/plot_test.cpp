@@ -182,7 +182,7 @@ TEST_F(PlotTest, SinglePanelSizeAndSeriesColour) {
 
 TEST_F(PlotTest, ExplicitColourAndStyles) {
   Axes ax;
-  for (Style st : {Style::kLine, Style::kPoints, Style::kLinePoints, Style::kStep}) {
+  for (Style st : {Style::kLine, Style::kPoints, Style::kLinePoints}) {
     Series s = Sine(60, int(st));
     s.style = st;
     s.color = 3 + int(st);
@@ -192,7 +192,7 @@ TEST_F(PlotTest, ExplicitColourAndStyles) {
   const std::string p = Path("styles.png");
   ASSERT_NO_THROW(SavePng(ax, p));
   const cv::Mat m = Load(p);
-  for (int c = 3; c < 7; ++c) {
+  for (int c = 3; c < 6; ++c) {
     EXPECT_GT(CountNear(m, PaletteColor(c)), 100) << c;
   }
 }
@@ -294,8 +294,7 @@ TEST_F(PlotTest, SizeMismatchThrows) {
   lim.xlim = std::make_pair(1.0, 1.0);
   EXPECT_THROW(SavePng(lim, Path("bad.png")), std::runtime_error);
   lim.xlim.reset();
-  lim.log_y = true;
-  lim.ylim = std::make_pair(-1.0, 1.0);
+  lim.ylim = std::make_pair(1.0, -1.0);
   EXPECT_THROW(SavePng(lim, Path("bad.png")), std::runtime_error);
 
   Figure f;
@@ -312,15 +311,6 @@ TEST_F(PlotTest, UnwritablePathThrowsNamingIt) {
   const std::string p = Path("no_such_dir/sub/plot.png");
   try {
     SavePng(ax, p);
-    FAIL() << "expected std::runtime_error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-  }
-  BarChart b;
-  b.categories = {"a"};
-  b.values = {{1}};
-  try {
-    SavePng(b, p);
     FAIL() << "expected std::runtime_error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
@@ -345,43 +335,13 @@ TEST_F(PlotTest, Deterministic) {
   a.hlines = {0.5};
   f.panels.push_back(a);
   Axes b = a;
-  b.log_y = true;
+  b.equal_aspect = true;
   f.panels.push_back(b);
   SavePng(f, Path("a.png"));
   SavePng(f, Path("b.png"));
   const std::string x = Bytes(Path("a.png")), y = Bytes(Path("b.png"));
   EXPECT_FALSE(x.empty());
   EXPECT_EQ(x, y);
-}
-
-TEST_F(PlotTest, LogAxisSkipsNonPositive) {
-  Axes ax;
-  ax.log_y = true;
-  ax.ylabel = "residual";
-  Series s;
-  s.label = "residual";
-  for (int i = 0; i < 50; ++i) {
-    s.x.push_back(i);
-    s.y.push_back(i % 7 == 0 ? (i % 2 ? -1.0 : 0.0) : std::pow(10.0, -i / 6.0));
-  }
-  ax.series.push_back(s);
-  ax.hlines = {1e-6, -1};
-  const std::string p = Path("log.png");
-  ASSERT_NO_THROW(SavePng(ax, p));
-  EXPECT_GT(CountNear(Load(p), PaletteColor(0)), 200);
-
-  // Only non-positive values: nothing to show, no crash.
-  Axes none;
-  none.log_y = true;
-  none.series.push_back(Series{"zeros", {1, 2, 3}, {0, -1, 0}, Style::kLine, -1, {}, {}});
-  ASSERT_NO_THROW(SavePng(none, p));
-  // A range inside one decade, and explicit limits.
-  Axes narrow;
-  narrow.log_y = true;
-  narrow.series.push_back(Series{"n", {1, 2, 3}, {2, 3, 4}, Style::kLine, -1, {}, {}});
-  ASSERT_NO_THROW(SavePng(narrow, p));
-  narrow.ylim = std::make_pair(1e-3, 1e3);
-  ASSERT_NO_THROW(SavePng(narrow, p));
 }
 
 TEST_F(PlotTest, BandIsSemiTransparent) {
@@ -434,36 +394,6 @@ TEST_F(PlotTest, EqualAspectCircleIsRound) {
   ASSERT_GT(x1, x0);
   EXPECT_NEAR(x1 - x0, y1 - y0, 3);
   EXPECT_GT(y1 - y0, 200);
-}
-
-TEST_F(PlotTest, BarChart) {
-  BarChart b;
-  b.title = "Convergence rate per solver";
-  b.ylabel = "converged [%]";
-  b.categories = {"Gauss-Newton", "Levenberg-Marquardt", "Dogleg", "EKF"};
-  b.group_labels = {"clean", "noisy"};
-  b.values = {{99.5, 100, 97, 88}, {80, 93.2, kNaN, 70}};
-  const std::string p = Path("bars.png");
-  ASSERT_NO_THROW(SavePng(b, p));
-  const cv::Mat m = Load(p);
-  EXPECT_EQ(m.cols, 900);
-  EXPECT_EQ(m.rows, 400);
-  EXPECT_GT(CountNear(m, PaletteColor(0), 30, 0, 0, 1, 1), 5000);
-  EXPECT_GT(CountNear(m, PaletteColor(1), 30, 0, 0, 1, 1), 3000);
-
-  b.log_y = true;
-  b.values = {{1e-3, 2e-4, 0, 5e-2}, {-1, 1e-5, 3e-3, 1}};
-  ASSERT_NO_THROW(SavePng(b, p));
-  b.values = {{}, {}};
-  EXPECT_THROW(SavePng(b, p), std::runtime_error);  // size mismatch with categories
-  b.values = {{1, 2, 3, 4}};
-  EXPECT_THROW(SavePng(b, p), std::runtime_error);  // 2 group labels for 1 group
-  b.group_labels.clear();
-  b.log_y = false;
-  b.values = {{-1, 2, 0, 4}};
-  ASSERT_NO_THROW(SavePng(b, p));
-  BarChart empty;
-  ASSERT_NO_THROW(SavePng(empty, p));
 }
 
 TEST_F(PlotTest, TenThousandPointSeriesWithBandRenders) {

@@ -34,7 +34,6 @@ const cv::Scalar kWhite(255, 255, 255);
 const cv::Scalar kTextColor(30, 30, 30);
 const cv::Scalar kFrameColor(70, 70, 70);
 const cv::Scalar kGridColor(222, 222, 222);
-const cv::Scalar kMinorGridColor(240, 240, 240);
 const cv::Scalar kRefColor(125, 125, 125);
 const cv::Scalar kMutedText(140, 140, 140);
 const cv::Scalar kLegendBorder(195, 195, 195);
@@ -189,26 +188,18 @@ void CrispRect(cv::Mat& m, int x, int y, int w, int h, const cv::Scalar& c) {
 // Scales and ticks.
 
 struct Range {
-  double lo, hi;  // in transformed units (log10 for a log axis)
+  double lo, hi;
 };
 
 struct Scale {
   Range r;
-  bool log;
   double p0, p1;  // pixel positions of r.lo and r.hi (relative to the plot area)
-  double T(double v) const {
-    if (!log) {
-      return v;
-    }
-    return v > 0 ? std::log10(v) : kNaN;
-  }
-  double Px(double v) const { return p0 + (T(v) - r.lo) / (r.hi - r.lo) * (p1 - p0); }
+  double Px(double v) const { return p0 + (v - r.lo) / (r.hi - r.lo) * (p1 - p0); }
 };
 
 struct Ticks {
   std::vector<double> major;  // data units
   std::vector<std::string> labels;
-  std::vector<double> minor;
 };
 
 // 1-2-5 step for about `target` intervals over span; mult/mag give the exact decomposition.
@@ -256,7 +247,7 @@ void StripZeros(std::string* s) {
   *s = mant + exp;
 }
 
-enum class Notation { kAuto, kFixed, kSci };
+enum class Notation { kAuto, kSci };
 
 std::string Format(double v, double step, Notation mode) {
   if (std::isnan(v)) {
@@ -314,124 +305,18 @@ Ticks LinearTicks(const Range& r, int target) {
   return t;
 }
 
-// Log axis in log10 units [r.lo, r.hi]: decades (every k-th when many), with 2..9 minor ticks;
-// over less than about two decades the 2 and 5 multiples are labelled too.
-Ticks LogTicks(const Range& r, int target) {
-  Ticks t;
-  const double span = r.hi - r.lo;
-  const int k0 = int(std::ceil(r.lo - 1e-9)), k1 = int(std::floor(r.hi + 1e-9));
-  if (span < 0.9 || k1 < k0) {
-    // Less than one decade: linear nice ticks of the data values.
-    const double lo = std::pow(10.0, r.lo), hi = std::pow(10.0, r.hi);
-    t.major = NiceTicks(lo, hi, target);
-    t.major.erase(std::remove_if(t.major.begin(), t.major.end(), [](double v) { return v <= 0; }),
-                  t.major.end());
-    const double step = t.major.size() >= 2 ? t.major[1] - t.major[0] : hi - lo;
-    t.labels = AxisLabels(t.major, step);
-    return t;
-  }
-  const int ndec = k1 - k0 + 1;
-  const int every = std::max(1, int(std::ceil(double(ndec) / std::max(2, target))));
-  const bool with_25 = span < 2.2;
-  // Decades as powers of ten ("10^-6", drawn with a superscript) unless all are short decimals.
-  const bool pow10 = !with_25 && (k0 < -3 || k1 > 4);
-  auto decade = [&](int k) {
-    return pow10 ? "10^" + std::to_string(k)
-                 : Format(std::pow(10.0, k), std::pow(10.0, k), Notation::kFixed);
-  };
-  for (int k = int(std::floor(r.lo)); k <= int(std::ceil(r.hi)); ++k) {
-    const double d = std::pow(10.0, k);
-    if (k >= k0 && k <= k1 && (k - k0) % every == 0) {
-      t.major.push_back(d);
-      t.labels.push_back(decade(k));
-    } else if (k >= k0 && k <= k1) {
-      t.minor.push_back(d);
-    }
-    if (every > 1 || span > 12) {
-      continue;
-    }
-    for (int m = 2; m <= 9; ++m) {
-      const double v = m * d, lv = std::log10(v);
-      if (lv < r.lo - 1e-9 || lv > r.hi + 1e-9) {
-        continue;
-      }
-      if (with_25 && (m == 2 || m == 5)) {
-        t.major.push_back(v);
-        t.labels.push_back(Format(v, d, Notation::kFixed));
-      } else {
-        t.minor.push_back(v);
-      }
-    }
-  }
-  // Keep majors sorted (the 2/5 multiples were interleaved above).
-  std::vector<size_t> idx(t.major.size());
-  for (size_t i = 0; i < idx.size(); ++i) {
-    idx[i] = i;
-  }
-  std::sort(idx.begin(), idx.end(), [&](size_t a, size_t b) { return t.major[a] < t.major[b]; });
-  Ticks sorted;
-  sorted.minor = t.minor;
-  for (size_t i : idx) {
-    sorted.major.push_back(t.major[i]);
-    sorted.labels.push_back(t.labels[i]);
-  }
-  if (with_25) {  // 1-2-5 labels: one notation for the axis
-    bool sci = false;
-    for (size_t i = 0; i < sorted.major.size(); ++i) {
-      const double v = sorted.major[i], d = std::pow(10.0, std::floor(std::log10(v) + 1e-9));
-      sorted.labels[i] = Format(v, d, Notation::kAuto);
-      sci = sci || sorted.labels[i].find('e') != std::string::npos;
-    }
-    for (size_t i = 0; sci && i < sorted.major.size(); ++i) {
-      const double v = sorted.major[i], d = std::pow(10.0, std::floor(std::log10(v) + 1e-9));
-      sorted.labels[i] = Format(v, d, Notation::kSci);
-    }
-  }
-  return sorted;
-}
-
-Ticks MakeTicks(const Range& r, bool log, int target) {
-  return log ? LogTicks(r, target) : LinearTicks(r, target);
-}
-
-// Tick labels: plain text, or "10^k" drawn as 10 with a raised, smaller exponent.
-constexpr double kSupScale = 0.75;
-Font SupFont(const Font& f) { return {f.scale * kSupScale, f.thick}; }
-
-double LabelWidth(const std::string& s, const Font& f) {
-  if (s.rfind("10^", 0) == 0) {
-    return Measure("10", f).w + 1 + Measure(s.substr(3), SupFont(f)).w;
-  }
-  return Measure(s, f).w;
-}
-
-// Anchored like PutText (ha, va refer to the whole label; va on the "10" cap height).
-void PutLabel(cv::Mat& m, const std::string& s, double x, double y, const Font& f,
-              const cv::Scalar& c, double ha, double va) {
-  if (s.rfind("10^", 0) != 0) {
-    PutText(m, s, x, y, f, c, ha, va);
-    return;
-  }
-  const double w = LabelWidth(s, f);
-  const TextBox b = Measure("10", f);
-  const double left = x - ha * w;
-  const double base = y + b.h * (1 - va);
-  PutText(m, "10", left, base, f, c, 0.0, 1.0);
-  PutText(m, s.substr(3), left + b.w + 1, base - 0.55 * b.h, SupFont(f), c, 0.0, 1.0);
-}
-
 double MaxLabelWidth(const Ticks& t, const Font& f) {
   double w = 0;
   for (const auto& s : t.labels) {
-    w = std::max(w, LabelWidth(s, f));
+    w = std::max(w, Measure(s, f).w);
   }
   return w;
 }
 
 // Range with a margin; a degenerate range is widened so that it still shows.
-Range AutoRange(double lo, double hi, double margin, bool log) {
+Range AutoRange(double lo, double hi, double margin) {
   if (hi - lo <= 1e-12 * std::max({1.0, std::fabs(lo), std::fabs(hi)})) {
-    const double d = log ? 0.5 : (lo != 0 ? std::fabs(lo) * 0.1 : 1.0);
+    const double d = lo != 0 ? std::fabs(lo) * 0.1 : 1.0;
     return {lo - d, hi + d};
   }
   const double s = hi - lo;
@@ -443,7 +328,6 @@ Range AutoRange(double lo, double hi, double margin, bool log) {
 
 struct PanelText {
   std::string title, xlabel, ylabel;
-  double extra_top = 0;  // room for a legend row above the plot area (bar charts)
 };
 
 // Plot area (1x, canvas coordinates) inside the panel rectangle.
@@ -451,7 +335,7 @@ cv::Rect PlotArea(const cv::Rect& panel, const PanelText& txt, double ytick_w, b
   const double th = Measure("0", kTickFont).h;
   const double lh = Measure("Ag", kLabelFont).h;
   const double tt = Measure("Ag", kTitleFont).h;
-  const double top = 12 + (txt.title.empty() ? 0 : tt + 12) + txt.extra_top;
+  const double top = 12 + (txt.title.empty() ? 0 : tt + 12);
   const double bottom =
       6 + (xticks ? kTickLen + 6 + th : 0) + (txt.xlabel.empty() ? 0 : lh + 12) + 4;
   const double left =
@@ -473,17 +357,7 @@ int Row(const cv::Rect& area, double py) {
 
 void DrawGrid(cv::Mat& m, const cv::Rect& area, const Scale* xs, const Ticks* xt, const Scale& ys,
               const Ticks& yt) {
-  // Minor (log) grid lines only where decades are tall enough for them not to crowd.
-  const bool minor_grid = ys.log && area.height / (ys.r.hi - ys.r.lo) >= 90;
-  for (double v : yt.minor) {
-    if (minor_grid) {
-      CrispRect(m, area.x, Row(area, ys.Px(v)), area.width, 1, kMinorGridColor);
-    }
-  }
   if (xs && xt) {
-    for (double v : xt->minor) {
-      CrispRect(m, Column(area, xs->Px(v)), area.y, 1, area.height, kMinorGridColor);
-    }
     for (double v : xt->major) {
       CrispRect(m, Column(area, xs->Px(v)), area.y, 1, area.height, kGridColor);
     }
@@ -502,13 +376,10 @@ void DrawFrame(cv::Mat& m, const cv::Rect& a) {
 
 void DrawYTicks(cv::Mat& m, const cv::Rect& a, const Scale& ys, const Ticks& yt) {
   const int tl = int(kTickLen);
-  for (double v : yt.minor) {
-    CrispRect(m, a.x - 1 - tl / 2, Row(a, ys.Px(v)), tl / 2, 1, kFrameColor);
-  }
   for (size_t i = 0; i < yt.major.size(); ++i) {
     const int row = Row(a, ys.Px(yt.major[i]));
     CrispRect(m, a.x - 1 - tl, row, tl, 1, kFrameColor);
-    PutLabel(m, yt.labels[i], a.x - 1 - tl - 5, row + 0.5, kTickFont, kTextColor, 1.0, 0.5);
+    PutText(m, yt.labels[i], a.x - 1 - tl - 5, row + 0.5, kTickFont, kTextColor, 1.0, 0.5);
   }
 }
 
@@ -517,8 +388,8 @@ void DrawXTicks(cv::Mat& m, const cv::Rect& a, const Scale& xs, const Ticks& xt)
   for (size_t i = 0; i < xt.major.size(); ++i) {
     const int col = Column(a, xs.Px(xt.major[i]));
     CrispRect(m, col, a.y + a.height + 1, 1, tl, kFrameColor);
-    PutLabel(m, xt.labels[i], col + 0.5, a.y + a.height + 1 + tl + 6, kTickFont, kTextColor, 0.5,
-             0.0);
+    PutText(m, xt.labels[i], col + 0.5, a.y + a.height + 1 + tl + 6, kTickFont, kTextColor, 0.5,
+            0.0);
   }
 }
 
@@ -744,11 +615,8 @@ void DrawBand(cv::Mat& roi, const Prepared& p, const Scale& xs, const Scale& ys,
   };
   for (size_t i = 0; i < s.x.size(); ++i) {
     const double px = xs.Px(s.x[i]);
-    double ph = ys.Px(s.band_hi[i]);
-    double pl = ys.Px(s.band_lo[i]);
-    if (ys.log && std::isfinite(s.band_lo[i]) && s.band_lo[i] <= 0) {
-      pl = H + m;  // to the bottom
-    }
+    const double ph = ys.Px(s.band_hi[i]);
+    const double pl = ys.Px(s.band_lo[i]);
     if (!std::isfinite(px) || !std::isfinite(ph) || !std::isfinite(pl)) {
       flush();
       continue;
@@ -780,7 +648,6 @@ void DrawSeries(cv::Mat& roi, const Prepared& p, const Scale& xs, const Scale& y
   const Series& s = *p.s;
   const bool lines = s.style != Style::kPoints;
   const bool markers = s.style == Style::kPoints || s.style == Style::kLinePoints;
-  const bool step = s.style == Style::kStep;
   std::vector<std::vector<cv::Point>> polys;
   std::vector<cv::Point2d> run, dots, marks;
   auto flush = [&] {
@@ -788,19 +655,7 @@ void DrawSeries(cv::Mat& roi, const Prepared& p, const Scale& xs, const Scale& y
       dots.push_back(run[0]);
     }
     if (lines && run.size() >= 2) {
-      if (step) {
-        std::vector<cv::Point2d> st;
-        st.reserve(run.size() * 2);
-        for (size_t i = 0; i < run.size(); ++i) {
-          if (i > 0) {
-            st.emplace_back(run[i].x, run[i - 1].y);
-          }
-          st.push_back(run[i]);
-        }
-        ClipRun(st, W, H, &polys);
-      } else {
-        ClipRun(run, W, H, &polys);
-      }
+      ClipRun(run, W, H, &polys);
     }
     run.clear();
   };
@@ -839,7 +694,7 @@ void DrawSeries(cv::Mat& roi, const Prepared& p, const Scale& xs, const Scale& y
 
 std::string Quote(const std::string& s) { return "'" + s + "'"; }
 
-void CheckLimits(const std::optional<std::pair<double, double>>& lim, const char* name, bool log,
+void CheckLimits(const std::optional<std::pair<double, double>>& lim, const char* name,
                  const std::string& where) {
   if (!lim) {
     return;
@@ -847,9 +702,6 @@ void CheckLimits(const std::optional<std::pair<double, double>>& lim, const char
   const auto [lo, hi] = *lim;
   if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi)) {
     Fail(where + ": " + name + " must be finite with lo < hi");
-  }
-  if (log && lo <= 0) {
-    Fail(where + ": " + name + " must be positive on a log axis");
   }
 }
 
@@ -877,8 +729,8 @@ void Validate(const Axes& ax, size_t index) {
       Fail(sw + ": marker_size must be in (0, 50]");
     }
   }
-  CheckLimits(ax.xlim, "xlim", false, where);
-  CheckLimits(ax.ylim, "ylim", ax.log_y, where);
+  CheckLimits(ax.xlim, "xlim", where);
+  CheckLimits(ax.ylim, "ylim", where);
 }
 
 void CheckCanvas(long w, long h, const std::string& what) {
@@ -893,8 +745,7 @@ void CheckCanvas(long w, long h, const std::string& what) {
 
 void DrawAxes(cv::Mat& m, const cv::Rect& panel, const Axes& ax) {
   const PanelText txt{Ascii(ax.title), Ascii(ax.xlabel), Ascii(ax.ylabel)};
-  const bool log = ax.log_y;
-  auto yok = [&](double v) { return std::isfinite(v) && (!log || v > 0); };
+  auto yok = [](double v) { return std::isfinite(v); };
 
   // Data extent: x over all valid points (or xlim), y over valid points inside the x range.
   double xmin = kInf, xmax = -kInf;
@@ -935,7 +786,7 @@ void DrawAxes(cv::Mat& m, const cv::Rect& panel, const Axes& ax) {
   }
   if (!(ymin <= ymax)) {  // points exist but none inside xlim
     ymin = 1;
-    ymax = log ? 10 : 1;
+    ymax = 1;
   }
   for (double h : ax.hlines) {
     if (!yok(h)) {
@@ -944,15 +795,12 @@ void DrawAxes(cv::Mat& m, const cv::Rect& panel, const Axes& ax) {
     ymin = std::min(ymin, h);
     ymax = std::max(ymax, h);
   }
-  auto T = [&](double v) { return log ? std::log10(v) : v; };
-  const Range bx =
-      ax.xlim ? Range{ax.xlim->first, ax.xlim->second} : AutoRange(xmin, xmax, 0.03, false);
-  const Range by = ax.ylim ? Range{T(ax.ylim->first), T(ax.ylim->second)}
-                           : AutoRange(T(ymin), T(ymax), 0.06, log);
+  const Range bx = ax.xlim ? Range{ax.xlim->first, ax.xlim->second} : AutoRange(xmin, xmax, 0.03);
+  const Range by = ax.ylim ? Range{ax.ylim->first, ax.ylim->second} : AutoRange(ymin, ymax, 0.06);
 
   // Layout: the y tick labels set the left margin; an equal aspect ratio then changes the
   // ranges and hence the labels, so iterate until the labels fit.
-  const bool equal = ax.equal_aspect && !log;
+  const bool equal = ax.equal_aspect;
   Range xr = bx, yr = by;
   Ticks yt;
   cv::Rect area;
@@ -971,7 +819,7 @@ void DrawAxes(cv::Mat& m, const cv::Rect& panel, const Axes& ax) {
         yr = {c - h, c + h};
       }
     }
-    yt = MakeTicks(yr, log, std::clamp(area.height / (log ? 40 : 55), 2, log ? 10 : 8));
+    yt = LinearTicks(yr, std::clamp(area.height / 55, 2, 8));
     const double w = MaxLabelWidth(yt, kTickFont);
     if (w <= ytw) {
       break;
@@ -990,8 +838,8 @@ void DrawAxes(cv::Mat& m, const cv::Rect& panel, const Axes& ax) {
       break;
     }
   }
-  const Scale xs{xr, false, 0, W};
-  const Scale ys{yr, log, H, 0};
+  const Scale xs{xr, 0, W};
+  const Scale ys{yr, H, 0};
 
   cv::Mat roi = m(cv::Rect(area.x * kSs, area.y * kSs, area.width * kSs, area.height * kSs));
   DrawGrid(m, area, &xs, &xt, ys, yt);
@@ -1040,156 +888,6 @@ void DrawAxes(cv::Mat& m, const cv::Rect& panel, const Axes& ax) {
   DrawFrame(m, area);
   DrawYTicks(m, area, ys, yt);
   DrawXTicks(m, area, xs, xt);
-  DrawPanelText(m, panel, area, txt, true);
-}
-
-// ---------------------------------------------------------------------------------------------
-// Bar chart.
-
-// Fit a category label into max_w pixels: smaller font, then truncation with "..".
-std::pair<std::string, Font> FitLabel(const std::string& s, double max_w) {
-  for (const Font& f : {kTickFont, Font{0.36, 2}, Font{0.32, 2}}) {
-    if (Measure(s, f).w <= max_w) {
-      return {s, f};
-    }
-  }
-  const Font f{0.32, 2};
-  std::string t = s;
-  while (t.size() > 1 && Measure(t + "..", f).w > max_w) {
-    t.pop_back();
-  }
-  return {t + "..", f};
-}
-
-std::string ValueLabel(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.3g", v);
-  return buf;
-}
-
-void DrawBars(cv::Mat& m, const cv::Rect& panel, const BarChart& c) {
-  std::vector<LegendEntry> entries;
-  for (size_t g = 0; g < c.values.size() && g < c.group_labels.size(); ++g) {
-    if (c.group_labels[g].empty()) {
-      continue;
-    }
-    entries.push_back(
-        {Ascii(c.group_labels[g]), Bgr(PaletteColor(int(g))), false, false, false, 1.0, 1.0});
-  }
-  const double legend_row = Measure("Ag", kLegendFont).h + 12;
-  const PanelText txt{Ascii(c.title), "", Ascii(c.ylabel), entries.empty() ? 0 : legend_row};
-  const bool log = c.log_y;
-  auto ok = [&](double v) { return std::isfinite(v) && (!log || v > 0); };
-  double vmin = kInf, vmax = -kInf;
-  for (const auto& g : c.values) {
-    for (double v : g) {
-      if (!ok(v)) {
-        continue;
-      }
-      vmin = std::min(vmin, v);
-      vmax = std::max(vmax, v);
-    }
-  }
-  if (c.categories.empty() || c.values.empty() || !(vmin <= vmax)) {
-    DrawNoData(m, panel, txt);
-    return;
-  }
-  Range yr;
-  if (log) {
-    yr = AutoRange(std::log10(vmin), std::log10(vmax), 0.08, true);
-    yr.hi += 0.06 * (yr.hi - yr.lo);  // room for value labels
-  } else {
-    const double lo = std::min(0.0, vmin), hi = std::max(0.0, vmax);
-    const double s = hi - lo;
-    if (s == 0) {
-      yr = {0.0, 1.0};
-    } else {
-      yr = {lo < 0 ? lo - 0.08 * s : 0.0, hi > 0 ? hi + 0.12 * s : 0.0};
-    }
-  }
-  const size_t nc = c.categories.size(), ng = c.values.size();
-  const double th = Measure("0", kTickFont).h;
-  Ticks yt;
-  cv::Rect area = PlotArea(panel, txt, 1, true);
-  double ytw = 0;
-  for (int iter = 0; iter < 3; ++iter) {
-    area = PlotArea(panel, txt, std::max(ytw, 1.0), true);
-    yt = MakeTicks(yr, log, std::clamp(area.height / (log ? 40 : 55), 2, log ? 10 : 8));
-    const double w = MaxLabelWidth(yt, kTickFont);
-    if (w <= ytw) {
-      break;
-    }
-    ytw = w;
-  }
-  const double W = area.width, H = area.height;
-  const Scale xs{{0.0, double(nc)}, false, 0, W};
-  const Scale ys{yr, log, H, 0};
-  DrawGrid(m, area, nullptr, nullptr, ys, yt);
-
-  const double cw = W / nc;         // category width (px)
-  const double bw = 0.8 * cw / ng;  // bar slot width (px)
-  const double base = log ? H : ys.Px(0.0);
-  for (size_t g = 0; g < ng; ++g) {
-    const cv::Scalar col = Bgr(PaletteColor(int(g)));
-    for (size_t k = 0; k < nc; ++k) {
-      const double v = c.values[g][k];
-      const double x0 = xs.Px(double(k)) + 0.1 * cw + g * bw;
-      if (!ok(v)) {  // missing entry of the table: say so rather than leave a silent gap
-        const std::string lab = std::isnan(v) ? "n/a" : ValueLabel(v);
-        const TextBox tb = Measure(lab, kValueFont);
-        if (tb.w + 2 <= bw) {
-          PutText(m, lab, area.x + x0 + bw / 2, area.y + std::min(H, base) - 4, kValueFont,
-                  kMutedText, 0.5, 1.0);
-        }
-        continue;
-      }
-      const double top = std::clamp(ys.Px(v), 0.0, H);
-      const int ix0 = int(std::lround(x0 + std::min(1.0, 0.08 * bw)));
-      const int ix1 = int(std::lround(x0 + bw - std::min(1.0, 0.08 * bw)));
-      const int iy0 = int(std::lround(std::min(top, base))),
-                iy1 = int(std::lround(std::max(top, base)));
-      const int x = area.x + ix0, y = area.y + iy0;
-      CrispRect(m, x, y, std::max(1, ix1 - ix0), std::max(1, iy1 - iy0), col);
-      const std::string lab = ValueLabel(v);
-      const TextBox tb = Measure(lab, kValueFont);
-      if (tb.w + 2 <= bw) {
-        const bool up = v >= 0 || log;
-        const double ty = up ? std::max(tb.h + 2, top - 4) : std::min(H - 2, top + 4 + tb.h);
-        PutText(m, lab, area.x + x0 + bw / 2, area.y + ty, kValueFont, kTextColor, 0.5, 1.0);
-      }
-    }
-  }
-  if (!log && yr.lo < 0) {
-    CrispRect(m, area.x, Row(area, base), area.width, 1, kFrameColor);
-  }
-
-  // Legend: one row of colour boxes centred above the plot area, clear of the bars.
-  if (!entries.empty()) {
-    const double box = 14, gap = 5, sep = 18;
-    double total = -sep;
-    for (const auto& e : entries) {
-      total += box + gap + Measure(e.label, kLegendFont).w + sep;
-    }
-    double x = area.x + std::max(0.0, (W - total) / 2);
-    const double cy = area.y - 2 - legend_row / 2;
-    for (const auto& e : entries) {
-      CrispRect(m, int(std::lround(x)), int(std::lround(cy - box / 2 + 1)), int(box), int(box) - 2,
-                e.color);
-      PutText(m, e.label, x + box + gap, cy + 0.5, kLegendFont, kTextColor, 0.0, 0.5);
-      x += box + gap + Measure(e.label, kLegendFont).w + sep;
-    }
-  }
-
-  DrawFrame(m, area);
-  DrawYTicks(m, area, ys, yt);
-  const int tl = int(kTickLen);
-  for (size_t k = 0; k < nc; ++k) {
-    const double cx = xs.Px(k + 0.5);
-    CrispRect(m, Column(area, cx), area.y + area.height + 1, 1, tl, kFrameColor);
-    const auto [lab, f] = FitLabel(Ascii(c.categories[k]), cw - 4);
-    PutText(m, lab, area.x + cx, area.y + area.height + 1 + tl + 6 + (th - Measure("0", f).h), f,
-            kTextColor, 0.5, 0.0);
-  }
   DrawPanelText(m, panel, area, txt, true);
 }
 
@@ -1302,25 +1000,6 @@ void SavePng(const Axes& axes, const std::string& path) {
   Figure f;
   f.panels.push_back(axes);
   SavePng(f, path);
-}
-
-void SavePng(const BarChart& chart, const std::string& path) {
-  const std::string where = "bar chart" + (chart.title.empty() ? "" : " " + Quote(chart.title));
-  if (!chart.group_labels.empty() && chart.group_labels.size() != chart.values.size()) {
-    Fail(where + ": " + std::to_string(chart.group_labels.size()) + " group labels for " +
-         std::to_string(chart.values.size()) + " groups of values");
-  }
-  for (size_t g = 0; g < chart.values.size(); ++g) {
-    if (chart.values[g].size() != chart.categories.size()) {
-      Fail(where + ": group " + std::to_string(g) + " has " +
-           std::to_string(chart.values[g].size()) + " values for " +
-           std::to_string(chart.categories.size()) + " categories");
-    }
-  }
-  CheckCanvas(chart.width, chart.height, where);
-  cv::Mat m = NewCanvas(chart.width, chart.height);
-  DrawBars(m, cv::Rect(0, 0, chart.width, chart.height), chart);
-  WritePng(m, path);
 }
 
 }  // namespace civnav::plot

@@ -1,5 +1,5 @@
-// PNG plots for engineers reading results: line/point/step series with optional shaded bands,
-// log-y axes, reference lines, multi-panel figures, equal-aspect map views and grouped bar charts.
+// PNG plots for engineers reading results: line and point series with optional shaded bands,
+// reference lines, multi-panel figures and equal-aspect map views.
 //
 // Drawing is done with OpenCV (kept private to the library: this header does not include it).
 // Output is deterministic: the same input always gives a byte-identical PNG.
@@ -15,10 +15,10 @@
 
 namespace civnav::plot {
 
-enum class Style { kLine, kPoints, kLinePoints, kStep };
+enum class Style { kLine, kPoints, kLinePoints };
 
 // Where the legend box goes inside the plot area; kAuto picks the corner covering the fewest
-// data points, kNone hides it. Series (or bar groups) with an empty label are not listed.
+// data points, kNone hides it. Series with an empty label are not listed.
 enum class LegendPos { kAuto, kUpperRight, kUpperLeft, kLowerRight, kLowerLeft, kNone };
 
 struct Series {
@@ -34,12 +34,10 @@ struct Series {
 struct Axes {
   std::string title, xlabel, ylabel;
   std::vector<Series> series;
-  bool log_y = false;  // decade ticks; values <= 0 are skipped
-  // Default: data range with a small margin and "nice" (1-2-5) ticks. With log_y, ylim must be
-  // positive.
+  // Default: data range with a small margin and "nice" (1-2-5) ticks.
   std::optional<std::pair<double, double>> xlim, ylim;
   std::vector<double> hlines;  // horizontal reference lines (dashed grey), e.g. a target or bound
-  bool equal_aspect = false;   // map view: one metre is as long on x as on y (ignored with log_y)
+  bool equal_aspect = false;   // map view: one metre is as long on x as on y
   LegendPos legend = LegendPos::kAuto;
 };
 
@@ -50,21 +48,10 @@ struct Figure {
   std::string title;                          // optional figure title
 };
 
-// Grouped bar chart for tables (e.g. convergence rate per solver, sigma per configuration).
-struct BarChart {
-  std::string title, ylabel;
-  std::vector<std::string> categories;      // along x
-  std::vector<std::string> group_labels;    // legend; empty, or one per group
-  std::vector<std::vector<double>> values;  // [group][category]; NaN (or <= 0 with log_y) = no bar
-  bool log_y = false;
-  int width = 900, height = 400;
-};
-
 // Each throws std::runtime_error naming the path when the file cannot be written, or describing
 // the invalid input (x/y or band size mismatch, bad limits or sizes). Empty panels show "no data".
 void SavePng(const Figure& fig, const std::string& path);
 void SavePng(const Axes& axes, const std::string& path);  // one panel of 900 x 360 pixels
-void SavePng(const BarChart& chart, const std::string& path);
 
 // The fixed colour-blind-safe palette (Okabe-Ito): blue, vermillion, bluish green, orange,
 // reddish purple, sky blue, black, yellow. PaletteColor wraps any index (negative too).
