@@ -168,9 +168,34 @@ void WriteStats(const std::vector<const ErrorStats*>& all, civnav::CsvWriter* cs
        << ", " << Num(b6.second) << "] |\n";
   }
   md << "\nThe 95% band assumes independent frames: it fits per-frame solves; an EKF's errors are "
-        "correlated in time, so its mean NEES is only indicative. The 6-dof NEES includes z, whose "
-        "error with parallel beams is the truth's offset from the prior mean (zero in a simulation "
-        "at the nominal distance, which pulls the 6-dof mean towards 5).\n\n";
+        "correlated in time, so its mean NEES is only indicative. The 6-dof NEES includes z: for a "
+        "module without a distance meter its error is the structure's motion along the beams, "
+        "scored against the z prior (see the per-module table).\n\n";
+}
+
+// Per module: what the solves say about z, the distance along the beams. A module with a distance
+// meter measures z (sigma about the meter's); one without holds it at its prior, so its z error
+// is the structure's own motion along the beams and its reported sigma the prior's.
+void WriteZPerModule(const std::vector<ErrorStats>& modules, std::ostream& md) {
+  md << "## Per module: z along the beams (per-frame solves)\n\n"
+        "| module | frames | z RMSE (m) | z RMS reported sigma (m) | z RMSE / sigma | mean NEES (6 "
+        "dof) | 95% band |\n"
+        "|---|---|---|---|---|---|---|\n";
+  for (const ErrorStats& s : modules) {
+    if (s.n() == 0) continue;
+    const auto b6 = civnav::eval::NeesBand(6, s.n());
+    const double m6 = s.MeanNees();
+    md << "| " << s.name() << " | " << s.n() << " | " << Num(s.Rmse(2)) << " | "
+       << Num(s.RmsSigma(2)) << " | " << Num(s.Rmse(2) / s.RmsSigma(2)) << " | " << Num(m6)
+       << (m6 >= b6.first && m6 <= b6.second ? " (in)" : " (OUT)") << " | [" << Num(b6.first)
+       << ", " << Num(b6.second) << "] |\n";
+  }
+  md << "\nA module with a distance meter reports z to about the meter's sigma, and its 6-dof NEES "
+        "scores all six parameters. Without one, z is held at its prior: its error is the "
+        "structure's motion along the beams (drift, thermal expansion), which the spots cannot "
+        "see, and the reported sigma is the prior's; a 6-dof NEES below the band then says the "
+        "prior is wider than the motion, above it that the structure moved farther than the "
+        "prior allows.\n\n";
 }
 
 void PlotErrors(const ErrorStats& a, const ErrorStats* b, const std::string& title,
@@ -217,6 +242,8 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
                            {"utime", "module", "estimate", "ex_m", "ey_m", "ez_m", "etheta_rad",
                             "ephi_rad", "epsi_rad", "status"});
   ErrorStats solve_all("solve"), ekf_all("ekf"), solve_m0("solve"), ekf_m0("ekf");
+  std::vector<ErrorStats> solve_per_module;
+  for (int m = 0; m < modules; ++m) solve_per_module.emplace_back("module " + std::to_string(m));
   size_t unmatched = 0;
   for (const auto* src : {&logs.solve, &logs.ekf}) {
     const bool is_solve = src == &logs.solve;
@@ -234,6 +261,7 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
       if (est.status > 1) continue;  // failed solves are listed, not scored
       const double t = static_cast<double>(key.second - t0) * 1e-6;
       (is_solve ? solve_all : ekf_all).Add(t, e, est.cov);
+      if (is_solve && key.first < modules) solve_per_module[key.first].Add(t, e, est.cov);
       if (key.first == 0) (is_solve ? solve_m0 : ekf_m0).Add(t, e, est.cov);
     }
   }
@@ -270,6 +298,7 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
   PlotErrors(solve_m0, &ekf_m0, "module 0: estimate - truth",
              (fs::path(out) / "errors_module0.png").string());
   md << "![module 0 errors](errors_module0.png)\n\n";
+  WriteZPerModule(solve_per_module, md);
 
   if (stations > 1) {
     md << "## Chain: stations relative to station 0\n\n";

@@ -74,6 +74,12 @@ class SimNode : public civnav::runtime::Node {
     motion.amplitude = Vec6(c, "motion", "amplitude", {0, 0, 0, 0, 0, 0});
     motion.omega_rad_s = Vec6(c, "motion", "omega_rad_s", {0, 0, 0, 0, 0, 0});
     const double phase_step = c.GetDoubleOr("motion", "phase_step_rad", 0.0);
+    // z along the beams: drift (settlement) and a thermal cycle, the same for every module.
+    motion.z_drift_m_per_s = c.GetDoubleOr("motion", "z_drift_m_per_s", 0.0);
+    motion.z_amplitude_m = c.GetDoubleOr("motion", "z_amplitude_m", 0.0);
+    motion.z_period_s = c.GetDoubleOr("motion", "z_period_s", 0.0, civnav::Bounds::NonNegative());
+    if (motion.z_amplitude_m != 0 && motion.z_period_s == 0)
+      c.Fail("motion", "z_period_s", "must be > 0 when z_amplitude_m is not 0");
     // base z is for a module at [geometry] nominal_distance_m; a module with its own
     // ([module_<k>] nominal_distance_m) is shifted by the difference.
     for (int k = 0; k < s.modules; ++k) {
@@ -166,7 +172,8 @@ int main(int argc, char** argv) {
       "Simulates sensors with ground truth from a scenario INI and publishes the messages (e.g.\n"
       "into a log with --out 'file://sim.lcmlog?mode=w'). Dual laser-vision modules: the geometry\n"
       "comes from the estimator config named by [scenario] estimator_config; the true motion of\n"
-      "every module is base + amplitude * sin(omega t + k * phase_step) ([motion]).",
+      "every module is base + amplitude * sin(omega t + k * phase_step), and z also moves by\n"
+      "z_drift_m_per_s * t + z_amplitude_m * sin(2 pi t / z_period_s) ([motion]).",
       {{"spots", "CIVNAV_SPOTS", "out: laser_spots_t"},
        {"truth", "GT_DISPLACEMENT", "out: displacement_t, true module poses"},
        {"truth_chain", "GT_CHAIN", "out: chain_t, true station poses"},

@@ -69,6 +69,10 @@ void WriteScenario(const Dir& d, bool split) {
   std::string text = s.str();
   const auto pos = text.find("modules = 10");
   text.replace(pos, 12, "modules = 3 ");
+  // Of the demo's two modules with a distance meter (1 and 6), keep module 1.
+  const std::string six = "[module_6]\ndistance_meter = true\n";
+  const auto pos6 = text.find(six);
+  if (pos6 != std::string::npos) text.erase(pos6, six.size());
   WriteFile(d / "est.ini", text);
   WriteFile(d / "scenario.ini", std::string("[scenario]\nestimator_config = est.ini\n"
                                             "duration_s = 20\nrate_hz = 10\nseed = 11\n"
@@ -76,6 +80,18 @@ void WriteScenario(const Dir& d, bool split) {
                                     (split ? "true" : "false") +
                                     "\n[motion]\nbase = 0.1 1.02 100 0.001 0.002 0.003\n"
                                     "amplitude = 0.01 0 0 0 0 0\nomega_rad_s = 0.1 0 0 0 0 0\n");
+}
+
+// displacement-estimator from d/est.ini over d/sim.lcmlog into d/est.lcmlog and d/res; then
+// civnav-eval into d/eval.
+std::string EstimatorCmd(const Dir& d) {
+  return std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
+         (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
+         "?mode=w' --results " + (d / "res");
+}
+std::string EvalCmd(const Dir& d) {
+  return std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " + (d / "est.lcmlog") +
+         " --results " + (d / "eval");
 }
 
 std::map<std::string, double> ReadSummary(const std::string& path) {
@@ -92,20 +108,11 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
   WriteScenario(d, true);
   std::string out;
   ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
-  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
-                       (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
-                       "?mode=w' --results " + (d / "res"),
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(EstimatorCmd(d), &out), 0) << out;
   // 201 epochs x 3 modules, each split into two messages; 603 solves + 603 EKF + 201 chains out.
   EXPECT_NE(out.find("displacement-estimator: in 1206, out 1407, rejected 0"), std::string::npos)
       << out;
-  ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
-                       (d / "est.lcmlog") + " --results " + (d / "eval"),
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(EvalCmd(d), &out), 0) << out;
   for (const char* f :
        {"res/poses.csv", "res/tracks.csv", "res/chain.csv", "res/displacement.csv",
         "res/module0.png", "eval/report.md", "eval/errors_module0.png", "eval/chain_sigma.png"}) {
@@ -212,11 +219,7 @@ TEST(Programs, ScreenCameraImagesThroughTheEstimator) {
   // 21 epochs, two images each; every frame solved (21 solves, 21 EKF, 21 chains), none rejected.
   EXPECT_NE(out.find("displacement-estimator: in 42, out 63, rejected 0"), std::string::npos)
       << out;
-  ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
-                       (d / "est.lcmlog") + " --results " + (d / "eval"),
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(EvalCmd(d), &out), 0) << out;
   const auto rmse = ReadSummary(d / "eval/summary.csv");
   EXPECT_LT(rmse.at("solve.x"), 1e-4);  // sub-pixel centroids: ~0.03 mm, far below the +-1 mm
   EXPECT_LT(rmse.at("solve.y"), 1e-4);
@@ -486,6 +489,67 @@ TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
   // 900 went back 100 us behind 1000: it and every later message move by +101 us.
   EXPECT_EQ(utimes, (std::vector<int64_t>{1000, 1001, 1401, 1501}));
   EXPECT_EQ(counts, (std::vector<int>{4, 1, 1, 1}));
+}
+
+// z moving along the beams (drift and a thermal cycle, [motion] z_*): module 1 carries a distance
+// meter and follows z; module 0 holds z at its prior and says so with the prior's sigma.
+TEST(Programs, ZMovesAlongTheBeamsOnlyTheMeterFollowsIt) {
+  Dir d("zmotion");
+  WriteScenario(d, false);
+  {
+    std::ifstream in(d / "scenario.ini");
+    std::stringstream t;
+    t << in.rdbuf() << "z_drift_m_per_s = 0.001\nz_amplitude_m = 0.01\nz_period_s = 20\n";
+    WriteFile(d / "scenario.ini", t.str());
+  }
+  std::string out;
+  ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
+  ASSERT_EQ(RunCmd(EstimatorCmd(d), &out), 0) << out;
+  ASSERT_EQ(RunCmd(EvalCmd(d), &out), 0) << out;
+  // The truth moved: z = 100 + 0.001 t + 0.01 sin(2 pi t / 20) over 20 s.
+  std::map<int, double> z_err_sq, z_var, last_z;
+  std::map<int, int> n;
+  {
+    lcm::LogFile log(d / "sim.lcmlog", "r");
+    std::map<std::pair<int, int64_t>, double> truth_z;
+    while (const lcm::LogEvent* ev = log.readNextEvent()) {
+      if (ev->channel != "GT_DISPLACEMENT") continue;
+      civnav::displacement_t m;
+      ASSERT_GT(m.decode(ev->data, 0, ev->datalen), 0);
+      truth_z[{m.module, m.utime}] = m.pose[2];
+    }
+    EXPECT_NEAR(truth_z.rbegin()->second, 100.02, 1e-9);  // t = 20 s: drift 2 cm, sine 0
+    civnav::CsvReader poses(d / "res/poses.csv");
+    std::vector<std::string> f;
+    while (poses.Next(&f)) {
+      const int module = std::stoi(f[1]);
+      const double z = std::stod(f[poses.Column("z_m")]);
+      const double e = z - truth_z.at({module, std::stoll(f[0])});
+      z_err_sq[module] += e * e;
+      z_var[module] += std::stod(f[poses.Column("c22")]);
+      last_z[module] = z;
+      ++n[module];
+    }
+  }
+  ASSERT_EQ(n[0], 201);
+  ASSERT_EQ(n[1], 201);
+  const double rmse0 = std::sqrt(z_err_sq[0] / n[0]), sigma0 = std::sqrt(z_var[0] / n[0]);
+  const double rmse1 = std::sqrt(z_err_sq[1] / n[1]), sigma1 = std::sqrt(z_var[1] / n[1]);
+  // Without a meter: z stays at the nominal distance, the error is the motion (about 1.2 cm RMS
+  // here), inside the prior's 5 cm.
+  EXPECT_NEAR(last_z[0], 100.0, 1e-3);
+  EXPECT_GT(rmse0, 0.005);
+  EXPECT_NEAR(sigma0, 0.05, 0.001);
+  // With a meter: z follows to about the meter's 1 mm, and its sigma says so.
+  EXPECT_NEAR(last_z[1], 100.02, 0.004);
+  EXPECT_LT(rmse1, 0.0015);
+  EXPECT_NEAR(rmse1 / sigma1, 1.0, 0.2);
+  // The report shows both, per module.
+  std::ifstream report(d / "eval/report.md");
+  std::stringstream r;
+  r << report.rdbuf();
+  EXPECT_NE(r.str().find("## Per module: z along the beams"), std::string::npos) << r.str();
+  EXPECT_NE(r.str().find("| module 1 | 201 |"), std::string::npos) << r.str();
 }
 
 // Spots made outside civnav's simulator: written here by hand with PredictSpot at known poses and

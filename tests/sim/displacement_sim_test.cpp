@@ -88,5 +88,36 @@ TEST(DisplacementSim, DropsSpotsAndUsesEachModulesGeometry) {
   EXPECT_THROW(SimulateDisplacement(g, s), std::invalid_argument);
 }
 
+TEST(DisplacementSim, ZMovesAlongTheBeamsAndOnlyTheMeterSeesIt) {
+  DisplacementScenario s = Scenario(2);
+  for (auto& m : s.motion) {
+    m.base[displacement::kTheta] = m.base[displacement::kPhi] = 0;  // spots then ignore z exactly
+    m.z_drift_m_per_s = 0.002;  // 2 mm/s
+    m.z_amplitude_m = 0.01;
+    m.z_period_s = 8;
+  }
+  std::vector<ModuleGeometry> g(2, ModuleGeometry::Paper());
+  g[1].distance_meter = displacement::DistanceMeter{};
+  s.range_noise_m = 0;
+  s.noise_m = 0;
+  const auto frames = SimulateDisplacement(g, s);
+  const SimFrame& f = frames[2 * 20 + 1];  // t = 2 s, module 1
+  ASSERT_EQ(f.module, 1);
+  EXPECT_NEAR(f.truth[displacement::kZ], 100 + 0.004 + 0.01 * std::sin(2 * M_PI * 2 / 8), 1e-12);
+  // The meter reads the moved distance; the parallel beams' spots do not depend on z at all.
+  ASSERT_TRUE(f.observation.range_m);
+  double range = 0;
+  ASSERT_TRUE(displacement::PredictRange(g[1], f.truth, &range, nullptr));
+  EXPECT_NEAR(*f.observation.range_m, range, 1e-12);
+  EXPECT_NEAR(*f.observation.range_m, 100.014, 1e-3);
+  Vector6 held = f.truth;
+  held[displacement::kZ] = 100;
+  const auto at_nominal = displacement::PredictAll(g[1], held, 0.0);
+  for (size_t k = 0; k < at_nominal.spots.size(); ++k)
+    EXPECT_NEAR((at_nominal.spots[k].uv_m - f.observation.spots[k].uv_m).norm(), 0, 1e-12);
+  s.motion[0].z_period_s = 0;
+  EXPECT_THROW(SimulateDisplacement(g, s), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace civnav::sim

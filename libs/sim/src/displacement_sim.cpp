@@ -9,6 +9,9 @@ namespace civnav::sim {
 Vector6 ModuleMotion::PoseAt(double t_s) const {
   Vector6 p = base;
   for (int i = 0; i < 6; ++i) p[i] += amplitude[i] * std::sin(omega_rad_s[i] * t_s + phase_rad[i]);
+  p[displacement::kZ] += z_drift_m_per_s * t_s;
+  if (z_amplitude_m != 0)
+    p[displacement::kZ] += z_amplitude_m * std::sin(2 * M_PI * t_s / z_period_s);
   return p;
 }
 
@@ -26,6 +29,14 @@ bool DisplacementScenario::IsValid(std::string* error) const {
   if (!(noise_m >= 0) || !(range_noise_m >= 0)) return fail("noise must be >= 0");
   if (!(drop_probability >= 0 && drop_probability < 1))
     return fail("drop_probability must be in [0, 1)");
+  for (size_t k = 0; k < motion.size(); ++k) {
+    const ModuleMotion& m = motion[k];
+    if (!std::isfinite(m.z_drift_m_per_s) || !std::isfinite(m.z_amplitude_m) ||
+        !std::isfinite(m.z_period_s))
+      return fail("module " + std::to_string(k) + ": z motion must be finite");
+    if (m.z_amplitude_m != 0 && !(m.z_period_s > 0))
+      return fail("module " + std::to_string(k) + ": z_amplitude_m needs z_period_s > 0");
+  }
   return true;
 }
 

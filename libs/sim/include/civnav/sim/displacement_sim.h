@@ -1,10 +1,11 @@
 // Simulator of dual laser-vision modules along a structure, with ground truth.
 //
 // Each module's true pose A_T_B follows base + amplitude * sin(omega * t + phase) per parameter
-// (the paper's disturbance is x = 0.01 sin(0.1 t)); spots are the exact kinematics of the module
-// geometry plus noise (uniform on [-a, a] as in the paper, or Gaussian with sigma a); spots can be
-// dropped at random, and the two screens can be reported in separate messages, as cameras on two
-// hosts would. Deterministic for a given seed.
+// (the paper's disturbance is x = 0.01 sin(0.1 t)), and its distance z along the beams may move
+// too: a steady drift (settlement, creep) and a thermal expansion cycle; spots are the exact
+// kinematics of the module geometry plus noise (uniform on [-a, a] as in the paper, or Gaussian
+// with sigma a); spots can be dropped at random, and the two screens can be reported in separate
+// messages, as cameras on two hosts would. Deterministic for a given seed.
 #pragma once
 
 #include <cstdint>
@@ -17,12 +18,20 @@ namespace civnav::sim {
 using displacement::Observation;
 using displacement::Vector6;
 
-/// Motion of one module: pose(t) = base + amplitude .* sin(omega .* t + phase), t in seconds.
+/// Motion of one module, t in seconds:
+///   pose(t) = base + amplitude .* sin(omega .* t + phase)
+///   z(t)   += z_drift_m_per_s * t + z_amplitude_m * sin(2 pi t / z_period_s)
+/// The z terms move station B along the beams: a steady drift (settlement, creep) and a thermal
+/// expansion cycle, the same for every module of a structure (no phase). Parallel beams cannot
+/// see them; a distance meter can.
 struct ModuleMotion {
   Vector6 base = (Vector6() << 0, 0, 100, 0, 0, 0).finished();
   Vector6 amplitude = Vector6::Zero();
   Vector6 omega_rad_s = Vector6::Zero();
   Vector6 phase_rad = Vector6::Zero();
+  double z_drift_m_per_s = 0.0;
+  double z_amplitude_m = 0.0;
+  double z_period_s = 0.0;  ///< > 0 when z_amplitude_m != 0
   Vector6 PoseAt(double t_s) const;
 };
 
