@@ -491,6 +491,56 @@ TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
   EXPECT_EQ(counts, (std::vector<int>{4, 1, 1, 1}));
 }
 
+// Screen B's host lags by more than the latency: its parts for frames already released (solved
+// partial from screen A) are counted as late_part; once it catches up its parts pair again.
+TEST(Programs, ALatePartIsCountedNotDropped) {
+  Dir d("late");
+  const auto g = civnav::displacement::ModuleGeometry::Paper();
+  const civnav::displacement::Vector6 p =
+      (civnav::displacement::Vector6() << 0.1, 1.02, 100, 0.001, 0.002, 0.003).finished();
+  const auto obs = civnav::displacement::PredictAll(g, p, 0.0005);
+  {
+    lcm::LogFile log(d / "spots.lcmlog", "w");
+    std::vector<uint8_t> buf;
+    auto write = [&](int64_t utime, const char* source, civnav::convert::Screens screens) {
+      const auto m = civnav::convert::ToSpotsMessage(utime, source, 0, obs, screens);
+      buf.resize(static_cast<size_t>(m.getEncodedSize()));
+      m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+      lcm::LogEvent ev{};
+      ev.timestamp = utime;
+      ev.channel = "CIVNAV_SPOTS";
+      ev.datalen = static_cast<int32_t>(buf.size());
+      ev.data = buf.data();
+      ASSERT_EQ(log.writeEvent(&ev), 0);
+    };
+    const int64_t t0 = 1700000000000000;
+    using civnav::convert::Screens;
+    write(t0, "cam_a", Screens::kOnlyA);
+    write(t0 + 100000, "cam_a", Screens::kOnlyA);
+    write(t0 + 2000000, "cam_a", Screens::kOnlyA);  // releases t0 and t0 + 0.1 s, partial
+    write(t0 + 5000, "cam_b", Screens::kOnlyB);     // host B lags by 2 s: late
+    write(t0 + 105000, "cam_b", Screens::kOnlyB);   // late
+    write(t0 + 2003000, "cam_b", Screens::kOnlyB);  // in time: pairs with A(t0 + 2 s)
+  }
+  std::string out;
+  ASSERT_EQ(
+      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
+                 " --in 'file://" + (d / "spots.lcmlog") + "?speed=0' --out 'file://" +
+                 (d / "o.lcmlog") + "?mode=w' --results " + (d / "res"),
+             &out),
+      0)
+      << out;
+  // 3 solves, 3 chains, 1 EKF state (the partial frames are rank deficient: no EKF start).
+  EXPECT_NE(out.find("in 6, out 7, rejected 2 (late_part 2)"), std::string::npos) << out;
+  civnav::CsvReader poses(d / "res/poses.csv");
+  std::vector<std::string> f;
+  std::vector<std::string> utimes;
+  while (poses.Next(&f)) utimes.push_back(f[0]);
+  // t0 and t0 + 0.1 s from screen A alone, t0 + 2 s from both.
+  EXPECT_EQ(utimes,
+            (std::vector<std::string>{"1700000000000000", "1700000000100000", "1700000002000000"}));
+}
+
 // z moving along the beams (drift and a thermal cycle, [motion] z_*): module 1 carries a distance
 // meter and follows z; module 0 holds z at its prior and says so with the prior's sigma.
 TEST(Programs, ZMovesAlongTheBeamsOnlyTheMeterFollowsIt) {
