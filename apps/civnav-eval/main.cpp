@@ -258,7 +258,11 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
       r.Int(key.second).Int(key.first).Str(is_solve ? "solve" : "ekf");
       for (int i = 0; i < 6; ++i) r.Real(e[i]);
       r.Int(est.status).End();
-      if (est.status > 1) continue;  // failed solves are listed, not scored
+      // Failed solves are listed, not scored: only the statuses that mean "use this estimate"
+      // (displacement::Usable, as the estimator publishes them) are.
+      if (est.status != civnav::displacement_t::STATUS_CONVERGED &&
+          est.status != civnav::displacement_t::STATUS_RANK_DEFICIENT)
+        continue;
       const double t = static_cast<double>(key.second - t0) * 1e-6;
       (is_solve ? solve_all : ekf_all).Add(t, e, est.cov);
       if (is_solve && key.first < modules) solve_per_module[key.first].Add(t, e, est.cov);
