@@ -268,6 +268,18 @@ TEST(FrameAssembler, EmptyPartsAreIgnoredAndModulesAreIndependent) {
   EXPECT_THROW(FrameAssembler(0, true, true, 5, 10), std::invalid_argument);
 }
 
+TEST(FrameAssembler, NegativeUtimesPairLikeAnyOther) {
+  FrameAssembler a(1, true, true, kWindow, kLatency);
+  std::vector<Frame> ready;
+  a.Add(0, -3000000, Part(Screen::kA, 2), &ready);
+  a.Add(0, -2995000, Part(Screen::kB, 2), &ready);
+  EXPECT_TRUE(ready.empty());
+  a.Flush(&ready);
+  ASSERT_EQ(ready.size(), 1u);
+  EXPECT_TRUE(ready[0].complete);
+  EXPECT_EQ(ready[0].utime, -3000000);
+}
+
 TEST(FrameAssembler, GeometryWithOneScreenCompletesOnThatScreen) {
   FrameAssembler a(1, false, true, kWindow, kLatency);  // no lasers on B: screen A never lit
   std::vector<Frame> ready;

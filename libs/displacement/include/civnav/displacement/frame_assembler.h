@@ -29,6 +29,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <vector>
 
 #include "civnav/displacement/kinematics.h"
@@ -85,7 +86,7 @@ class FrameAssembler {
   struct Module {
     FrameComponents expected;
     std::deque<Part> parts;  // by (utime, components)
-    int64_t newest_utime = 0;
+    int64_t newest_utime = std::numeric_limits<int64_t>::min();
     bool released_any = false;
     int64_t released_until = 0;  // the last released part's utime
   };
