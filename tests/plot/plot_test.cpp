@@ -332,7 +332,6 @@ TEST_F(PlotTest, Deterministic) {
     s.band_hi[i] += 0.3;
   }
   a.series.push_back(s);
-  a.hlines = {0.5};
   f.panels.push_back(a);
   Axes b = a;
   b.equal_aspect = true;

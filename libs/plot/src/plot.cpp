@@ -34,7 +34,6 @@ const cv::Scalar kWhite(255, 255, 255);
 const cv::Scalar kTextColor(30, 30, 30);
 const cv::Scalar kFrameColor(70, 70, 70);
 const cv::Scalar kGridColor(222, 222, 222);
-const cv::Scalar kRefColor(125, 125, 125);
 const cv::Scalar kMutedText(140, 140, 140);
 const cv::Scalar kLegendBorder(195, 195, 195);
 
@@ -634,15 +633,6 @@ void DrawBand(cv::Mat& roi, const Prepared& p, const Scale& xs, const Scale& ys,
   cv::addWeighted(overlay, 0.22, roi, 0.78, 0, roi);
 }
 
-void DrawDashedH(cv::Mat& roi, double y, double W, const cv::Scalar& c) {
-  const double dash = 7, gap = 4;
-  const int n = int(std::ceil(W / (dash + gap)));
-  for (int i = 0; i < n; ++i) {
-    const double x = i * (dash + gap);
-    cv::line(roi, Fp(x, y), Fp(std::min(W, x + dash), y), c, Thick(1.2), cv::LINE_AA, kShift);
-  }
-}
-
 void DrawSeries(cv::Mat& roi, const Prepared& p, const Scale& xs, const Scale& ys, double W,
                 double H) {
   const Series& s = *p.s;
@@ -788,13 +778,6 @@ void DrawAxes(cv::Mat& m, const cv::Rect& panel, const Axes& ax) {
     ymin = 1;
     ymax = 1;
   }
-  for (double h : ax.hlines) {
-    if (!yok(h)) {
-      continue;
-    }
-    ymin = std::min(ymin, h);
-    ymax = std::max(ymax, h);
-  }
   const Range bx = ax.xlim ? Range{ax.xlim->first, ax.xlim->second} : AutoRange(xmin, xmax, 0.03);
   const Range by = ax.ylim ? Range{ax.ylim->first, ax.ylim->second} : AutoRange(ymin, ymax, 0.06);
 
@@ -851,12 +834,6 @@ void DrawAxes(cv::Mat& m, const cv::Rect& panel, const Axes& ax) {
   }
   for (const auto& p : prep) {
     DrawBand(roi, p, xs, ys, W, H);
-  }
-  for (double h : ax.hlines) {
-    const double py = ys.Px(h);
-    if (std::isfinite(py) && py >= -1 && py <= H + 1) {
-      DrawDashedH(roi, py, W, kRefColor);
-    }
   }
   for (const auto& p : prep) {
     DrawSeries(roi, p, xs, ys, W, H);

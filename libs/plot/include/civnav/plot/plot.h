@@ -1,5 +1,5 @@
 // PNG plots for engineers reading results: line and point series with optional shaded bands,
-// reference lines, multi-panel figures and equal-aspect map views.
+// multi-panel figures and equal-aspect map views.
 //
 // Drawing is done with OpenCV (kept private to the library: this header does not include it).
 // Output is deterministic: the same input always gives a byte-identical PNG.
@@ -36,8 +36,7 @@ struct Axes {
   std::vector<Series> series;
   // Default: data range with a small margin and "nice" (1-2-5) ticks.
   std::optional<std::pair<double, double>> xlim, ylim;
-  std::vector<double> hlines;  // horizontal reference lines (dashed grey), e.g. a target or bound
-  bool equal_aspect = false;   // map view: one metre is as long on x as on y
+  bool equal_aspect = false;  // map view: one metre is as long on x as on y
   LegendPos legend = LegendPos::kAuto;
 };
 
