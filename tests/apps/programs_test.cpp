@@ -10,6 +10,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <random>
 #include <sstream>
 
 #include <civnav/chain_t.hpp>
@@ -17,7 +18,9 @@
 #include <civnav/laser_spots_t.hpp>
 
 #include "civnav/convert/displacement.h"
+#include "civnav/core/chi2.h"
 #include "civnav/core/csv.h"
+#include "civnav/displacement/kinematics.h"
 
 namespace {
 
@@ -66,6 +69,10 @@ void WriteScenario(const Dir& d, bool split) {
   std::string text = s.str();
   const auto pos = text.find("modules = 10");
   text.replace(pos, 12, "modules = 3 ");
+  // Of the demo's two modules with a distance meter (1 and 6), keep module 1.
+  const std::string six = "[module_6]\ndistance_meter = true\n";
+  const auto pos6 = text.find(six);
+  if (pos6 != std::string::npos) text.erase(pos6, six.size());
   WriteFile(d / "est.ini", text);
   WriteFile(d / "scenario.ini", std::string("[scenario]\nestimator_config = est.ini\n"
                                             "duration_s = 20\nrate_hz = 10\nseed = 11\n"
@@ -73,6 +80,18 @@ void WriteScenario(const Dir& d, bool split) {
                                     (split ? "true" : "false") +
                                     "\n[motion]\nbase = 0.1 1.02 100 0.001 0.002 0.003\n"
                                     "amplitude = 0.01 0 0 0 0 0\nomega_rad_s = 0.1 0 0 0 0 0\n");
+}
+
+// displacement-estimator from d/est.ini over d/sim.lcmlog into d/est.lcmlog and d/res; then
+// civnav-eval into d/eval.
+std::string EstimatorCmd(const Dir& d) {
+  return std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
+         (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
+         "?mode=w' --results " + (d / "res");
+}
+std::string EvalCmd(const Dir& d) {
+  return std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " + (d / "est.lcmlog") +
+         " --results " + (d / "eval");
 }
 
 std::map<std::string, double> ReadSummary(const std::string& path) {
@@ -89,20 +108,11 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
   WriteScenario(d, true);
   std::string out;
   ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
-  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
-                       (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
-                       "?mode=w' --results " + (d / "res"),
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(EstimatorCmd(d), &out), 0) << out;
   // 201 epochs x 3 modules, each split into two messages; 603 solves + 603 EKF + 201 chains out.
   EXPECT_NE(out.find("displacement-estimator: in 1206, out 1407, rejected 0"), std::string::npos)
       << out;
-  ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
-                       (d / "est.lcmlog") + " --results " + (d / "eval"),
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(EvalCmd(d), &out), 0) << out;
   for (const char* f :
        {"res/poses.csv", "res/tracks.csv", "res/chain.csv", "res/displacement.csv",
         "res/module0.png", "eval/report.md", "eval/errors_module0.png", "eval/chain_sigma.png"}) {
@@ -209,11 +219,7 @@ TEST(Programs, ScreenCameraImagesThroughTheEstimator) {
   // 21 epochs, two images each; every frame solved (21 solves, 21 EKF, 21 chains), none rejected.
   EXPECT_NE(out.find("displacement-estimator: in 42, out 63, rejected 0"), std::string::npos)
       << out;
-  ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
-                       (d / "est.lcmlog") + " --results " + (d / "eval"),
-                   &out),
-            0)
-      << out;
+  ASSERT_EQ(RunCmd(EvalCmd(d), &out), 0) << out;
   const auto rmse = ReadSummary(d / "eval/summary.csv");
   EXPECT_LT(rmse.at("solve.x"), 1e-4);  // sub-pixel centroids: ~0.03 mm, far below the +-1 mm
   EXPECT_LT(rmse.at("solve.y"), 1e-4);
@@ -422,7 +428,7 @@ TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
       {"window_s = 0.02", "window_s = 0.02\nwindow_s = 0.03", "[pairing] window_s: repeated key"},
       {"window_s = 0.02", "window_s = 1e13", "[pairing] window_s:"},
       {"source = screen_b_cam", "source = screen_a_cam", "[camera_b] source: is the same"},
-      {"spot_sigma_m = 0.001", "spot_sigma_m = 1e300", "[geometry] spot_sigma_m:"},
+      {"spot_sigma_m = 0.00057735", "spot_sigma_m = 1e300", "[geometry] spot_sigma_m:"},
   };
   for (const auto& c : cases) {
     std::string t = text;
@@ -483,6 +489,264 @@ TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
   // 900 went back 100 us behind 1000: it and every later message move by +101 us.
   EXPECT_EQ(utimes, (std::vector<int64_t>{1000, 1001, 1401, 1501}));
   EXPECT_EQ(counts, (std::vector<int>{4, 1, 1, 1}));
+}
+
+// Screen B's host lags by more than the latency: its parts for frames already released (solved
+// partial from screen A) are counted as late_part; once it catches up its parts pair again.
+TEST(Programs, ALatePartIsCountedNotDropped) {
+  Dir d("late");
+  const auto g = civnav::displacement::ModuleGeometry::Paper();
+  const civnav::displacement::Vector6 p =
+      (civnav::displacement::Vector6() << 0.1, 1.02, 100, 0.001, 0.002, 0.003).finished();
+  const auto obs = civnav::displacement::PredictAll(g, p, 0.0005);
+  {
+    lcm::LogFile log(d / "spots.lcmlog", "w");
+    std::vector<uint8_t> buf;
+    auto write = [&](int64_t utime, const char* source, civnav::convert::Screens screens) {
+      const auto m = civnav::convert::ToSpotsMessage(utime, source, 0, obs, screens);
+      buf.resize(static_cast<size_t>(m.getEncodedSize()));
+      m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+      lcm::LogEvent ev{};
+      ev.timestamp = utime;
+      ev.channel = "CIVNAV_SPOTS";
+      ev.datalen = static_cast<int32_t>(buf.size());
+      ev.data = buf.data();
+      ASSERT_EQ(log.writeEvent(&ev), 0);
+    };
+    const int64_t t0 = 1700000000000000;
+    using civnav::convert::Screens;
+    write(t0, "cam_a", Screens::kOnlyA);
+    write(t0 + 100000, "cam_a", Screens::kOnlyA);
+    write(t0 + 2000000, "cam_a", Screens::kOnlyA);  // releases t0 and t0 + 0.1 s, partial
+    write(t0 + 5000, "cam_b", Screens::kOnlyB);     // host B lags by 2 s: late
+    write(t0 + 105000, "cam_b", Screens::kOnlyB);   // late
+    write(t0 + 2003000, "cam_b", Screens::kOnlyB);  // in time: pairs with A(t0 + 2 s)
+  }
+  std::string out;
+  ASSERT_EQ(
+      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
+                 " --in 'file://" + (d / "spots.lcmlog") + "?speed=0' --out 'file://" +
+                 (d / "o.lcmlog") + "?mode=w' --results " + (d / "res"),
+             &out),
+      0)
+      << out;
+  // 3 solves, 3 chains, 1 EKF state (the partial frames are rank deficient: no EKF start).
+  EXPECT_NE(out.find("in 6, out 7, rejected 2 (late_part 2)"), std::string::npos) << out;
+  civnav::CsvReader poses(d / "res/poses.csv");
+  std::vector<std::string> f;
+  std::vector<std::string> utimes;
+  while (poses.Next(&f)) utimes.push_back(f[0]);
+  // t0 and t0 + 0.1 s from screen A alone, t0 + 2 s from both.
+  EXPECT_EQ(utimes,
+            (std::vector<std::string>{"1700000000000000", "1700000000100000", "1700000002000000"}));
+}
+
+// z moving along the beams (drift and a thermal cycle, [motion] z_*): module 1 carries a distance
+// meter and follows z; module 0 holds z at its prior and says so with the prior's sigma.
+TEST(Programs, ZMovesAlongTheBeamsOnlyTheMeterFollowsIt) {
+  Dir d("zmotion");
+  WriteScenario(d, false);
+  {
+    std::ifstream in(d / "scenario.ini");
+    std::stringstream t;
+    t << in.rdbuf() << "z_drift_m_per_s = 0.001\nz_amplitude_m = 0.01\nz_period_s = 20\n";
+    WriteFile(d / "scenario.ini", t.str());
+  }
+  std::string out;
+  ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
+  ASSERT_EQ(RunCmd(EstimatorCmd(d), &out), 0) << out;
+  ASSERT_EQ(RunCmd(EvalCmd(d), &out), 0) << out;
+  // The truth moved: z = 100 + 0.001 t + 0.01 sin(2 pi t / 20) over 20 s.
+  std::map<int, double> z_err_sq, z_var, last_z;
+  std::map<int, int> n;
+  {
+    lcm::LogFile log(d / "sim.lcmlog", "r");
+    std::map<std::pair<int, int64_t>, double> truth_z;
+    while (const lcm::LogEvent* ev = log.readNextEvent()) {
+      if (ev->channel != "GT_DISPLACEMENT") continue;
+      civnav::displacement_t m;
+      ASSERT_GT(m.decode(ev->data, 0, ev->datalen), 0);
+      truth_z[{m.module, m.utime}] = m.pose[2];
+    }
+    EXPECT_NEAR(truth_z.rbegin()->second, 100.02, 1e-9);  // t = 20 s: drift 2 cm, sine 0
+    civnav::CsvReader poses(d / "res/poses.csv");
+    std::vector<std::string> f;
+    while (poses.Next(&f)) {
+      const int module = std::stoi(f[1]);
+      const double z = std::stod(f[poses.Column("z_m")]);
+      const double e = z - truth_z.at({module, std::stoll(f[0])});
+      z_err_sq[module] += e * e;
+      z_var[module] += std::stod(f[poses.Column("c22")]);
+      last_z[module] = z;
+      ++n[module];
+    }
+  }
+  ASSERT_EQ(n[0], 201);
+  ASSERT_EQ(n[1], 201);
+  const double rmse0 = std::sqrt(z_err_sq[0] / n[0]), sigma0 = std::sqrt(z_var[0] / n[0]);
+  const double rmse1 = std::sqrt(z_err_sq[1] / n[1]), sigma1 = std::sqrt(z_var[1] / n[1]);
+  // Without a meter: z stays at the nominal distance, the error is the motion (about 1.2 cm RMS
+  // here), inside the prior's 5 cm.
+  EXPECT_NEAR(last_z[0], 100.0, 1e-3);
+  EXPECT_GT(rmse0, 0.005);
+  EXPECT_NEAR(sigma0, 0.05, 0.001);
+  // With a meter: z follows to about the meter's 1 mm, and its sigma says so.
+  EXPECT_NEAR(last_z[1], 100.02, 0.004);
+  EXPECT_LT(rmse1, 0.0015);
+  EXPECT_NEAR(rmse1 / sigma1, 1.0, 0.2);
+  // The report shows both, per module.
+  std::ifstream report(d / "eval/report.md");
+  std::stringstream r;
+  r << report.rdbuf();
+  EXPECT_NE(r.str().find("## Per module: z along the beams"), std::string::npos) << r.str();
+  EXPECT_NE(r.str().find("| module 1 | 201 |"), std::string::npos) << r.str();
+}
+
+// Spots made outside civnav's simulator: written here by hand with PredictSpot at known poses and
+// seeded uniform +-1 mm noise (the paper's), imported by civnav-import and solved by the
+// estimator with the paper config. Mean NEES over the frames (z is true at the nominal distance,
+// so its error is zero and the 6-dof NEES counts the 5 determined directions) must lie in the
+// 99.9% band of 5 dof, with the sigma from the config (no sigma_m column) or from the column.
+class ImportedSpots : public ::testing::Test {
+ protected:
+  static constexpr int kFrames = 200;
+  static constexpr double kA = 0.001;
+
+  static civnav::displacement::Vector6 Truth(int k) {
+    civnav::displacement::Vector6 p;
+    p << 0.1 + 0.01 * std::sin(0.1 * k), 1.02 - 0.002 * std::cos(0.07 * k), 100, 0.001, 0.002,
+        0.003 + 0.001 * std::sin(0.05 * k);
+    return p;
+  }
+  static int64_t Utime(int k) { return 1700000000000000 + 100000LL * k; }
+
+  // The CSV; sigma_column: "" for none, else the value written in each row.
+  static void WriteCsv(const std::string& path, const std::string& sigma_column) {
+    using civnav::displacement::Screen;
+    const auto g = civnav::displacement::ModuleGeometry::Paper();
+    std::mt19937 rng(2010);
+    std::uniform_real_distribution<double> u(-kA, kA);
+    std::ofstream out(path);
+    out << "utime,module,screen,laser,u_m,v_m" << (sigma_column.empty() ? "" : ",sigma_m") << "\n";
+    out.precision(17);
+    for (int k = 0; k < kFrames; ++k)
+      for (Screen screen : {Screen::kA, Screen::kB})
+        for (int laser = 0; laser < 2; ++laser) {
+          Eigen::Vector2d uv;
+          ASSERT_TRUE(civnav::displacement::PredictSpot(g, Truth(k), screen, laser, &uv, nullptr));
+          out << Utime(k) << ",0," << (screen == Screen::kA ? "A" : "B") << "," << laser << ","
+              << uv.x() + u(rng) << "," << uv.y() + u(rng);
+          if (!sigma_column.empty()) out << "," << sigma_column;
+          out << "\n";
+        }
+  }
+
+  // Imports csv, runs the estimator with config, returns the mean NEES of the usable solves.
+  static double MeanNees(const Dir& d, const std::string& csv, const std::string& config,
+                         int* usable) {
+    std::string out;
+    EXPECT_EQ(RunCmd(std::string(IMPORT_EXE) + " spots " + (d / csv) + " --out " + (d / "s.lcmlog"),
+                     &out),
+              0)
+        << out;
+    EXPECT_NE(out.find("messages 200, skipped 0, restamped 0"), std::string::npos) << out;
+    fs::remove_all(d / "res");
+    EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + config + " --in 'file://" +
+                         (d / "s.lcmlog") + "?speed=0' --out 'file://" + (d / "o.lcmlog") +
+                         "?mode=w' --results " + (d / "res"),
+                     &out),
+              0)
+        << out;
+    civnav::CsvReader poses(d / "res/poses.csv");
+    std::vector<std::string> f;
+    double sum = 0;
+    *usable = 0;
+    int k = 0;
+    while (poses.Next(&f)) {
+      EXPECT_EQ(std::stoll(f[0]), Utime(k));
+      const std::string status = f[poses.Column("status")];
+      if (status == "CONVERGED" || status == "RANK_DEFICIENT") {
+        civnav::displacement::Vector6 e;
+        civnav::displacement::Matrix6 c;
+        for (int i = 0; i < 6; ++i) e[i] = std::stod(f[2 + i]) - Truth(k)[i];
+        int col = 10;
+        for (int i = 0; i < 6; ++i)
+          for (int j = i; j < 6; ++j) c(i, j) = c(j, i) = std::stod(f[col++]);
+        sum += e.dot(c.ldlt().solve(e));
+        ++*usable;
+      }
+      ++k;
+    }
+    EXPECT_EQ(k, kFrames);
+    return *usable > 0 ? sum / *usable : 0.0;
+  }
+
+  static std::string ConfigWithSigma(const Dir& d, const std::string& sigma) {
+    std::ifstream in(Source("config/displacement_paper.ini"));
+    std::stringstream s;
+    s << in.rdbuf();
+    std::string text = s.str();
+    const std::string key = "spot_sigma_m = 0.00057735";
+    const auto pos = text.find(key);
+    EXPECT_NE(pos, std::string::npos);
+    text.replace(pos, key.size(), "spot_sigma_m = " + sigma);
+    WriteFile(d / ("paper_" + sigma + ".ini"), text);
+    return d / ("paper_" + sigma + ".ini");
+  }
+
+  // The 99.9% band of the mean of n chi-square(5) values.
+  static void ExpectConsistent(double nees, int n) {
+    EXPECT_GT(nees, civnav::ChiSquareQuantile(0.0005, 5.0 * n) / n) << n;
+    EXPECT_LT(nees, civnav::ChiSquareQuantile(0.9995, 5.0 * n) / n) << n;
+  }
+};
+
+TEST_F(ImportedSpots, NeesWithoutASigmaColumnThroughThePaperConfig) {
+  Dir d("nees_plain");
+  WriteCsv(d / "spots.csv", "");
+  int usable = 0;
+  const double nees = MeanNees(d, "spots.csv", Source("config/displacement_paper.ini"), &usable);
+  EXPECT_EQ(usable, kFrames);
+  RecordProperty("mean_nees", std::to_string(nees));
+  ExpectConsistent(nees, usable);
+  // The old default (1 mm for +-1 mm uniform noise) makes the variance three times too large.
+  const double old = MeanNees(d, "spots.csv", ConfigWithSigma(d, "0.001"), &usable);
+  RecordProperty("mean_nees_old_default", std::to_string(old));
+  EXPECT_NEAR(old, nees / 3.0, 0.05 * nees);
+  EXPECT_LT(old, civnav::ChiSquareQuantile(0.0005, 5.0 * usable) / usable);
+}
+
+TEST_F(ImportedSpots, NeesWithASigmaColumnOverridesTheConfig) {
+  Dir d("nees_sigma");
+  WriteCsv(d / "spots.csv", "0.000577350269");
+  int usable = 0;
+  // The config's default is wrong on purpose: each spot's own sigma_m wins.
+  const double nees = MeanNees(d, "spots.csv", ConfigWithSigma(d, "0.001"), &usable);
+  EXPECT_EQ(usable, kFrames);
+  RecordProperty("mean_nees", std::to_string(nees));
+  ExpectConsistent(nees, usable);
+  // A bad sigma is a reported row, not a silent default.
+  WriteFile(d / "bad.csv",
+            "utime,module,screen,laser,u_m,v_m,sigma_m\n"
+            "1000,0,A,0,0.1,-0.02,0.0005\n1000,0,A,1,0.1,-0.12,-1\n1000,0,B,0,-0.1,-0.02,\n"
+            "1000,0,B,1,-0.1,-0.12,nan\n");
+  std::string out;
+  ASSERT_EQ(
+      RunCmd(std::string(IMPORT_EXE) + " spots " + (d / "bad.csv") + " --out " + (d / "b.lcmlog"),
+             &out),
+      0)
+      << out;
+  EXPECT_NE(out.find("bad.csv:3: sigma_m '-1'"), std::string::npos) << out;
+  EXPECT_NE(out.find("bad.csv:5: sigma_m 'nan'"), std::string::npos) << out;
+  EXPECT_NE(out.find("rows 4, messages 1, skipped 2"), std::string::npos) << out;
+  lcm::LogFile log(d / "b.lcmlog", "r");
+  const lcm::LogEvent* ev = log.readNextEvent();
+  ASSERT_NE(ev, nullptr);
+  civnav::laser_spots_t m;
+  ASSERT_GT(m.decode(ev->data, 0, ev->datalen), 0);
+  ASSERT_EQ(m.n_spots, 2);
+  EXPECT_DOUBLE_EQ(m.spots[0].sigma_m, 0.0005);
+  EXPECT_DOUBLE_EQ(m.spots[1].sigma_m, 0.0);  // empty: the estimator's default
 }
 
 TEST(Programs, VersionAndHelp) {

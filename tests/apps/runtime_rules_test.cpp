@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <map>
+#include <set>
 
 #include <civnav/chain_t.hpp>
 #include <civnav/displacement_t.hpp>
@@ -107,12 +108,20 @@ TEST(RuntimeRulesPrograms, LogsCarryTheEventTimesOfTheScenarioAndOfTheirInput) {
   EXPECT_NE(out.find("displacement-estimator: in 21, out 63, rejected 0, accepted 21, unsent 0"),
             std::string::npos)
       << out;
-  // Each frame is solved when its spots message arrives: its outputs carry that event's time.
+  // A frame is solved when a later spots message (more than the pairing latency + window after it)
+  // releases it, or at the end of the log: its outputs carry that input event's time, never a
+  // wall-clock time, and never a time before the frame's own utime.
+  std::set<int64_t> input_times;
+  for (const auto& [t, utime] : sim.at("CIVNAV_SPOTS")) input_times.insert(t);
   const auto est = ReadLog(d / "est.lcmlog");
   for (const char* channel : {"CIVNAV_DISPLACEMENT", "CIVNAV_DISPLACEMENT_TRACK", "CIVNAV_CHAIN"}) {
     ASSERT_EQ(est.count(channel), 1u) << channel;
     EXPECT_EQ(est.at(channel).size(), 21u) << channel;
-    for (const auto& [t, utime] : est.at(channel)) EXPECT_EQ(t, utime) << channel;
+    for (const auto& [t, utime] : est.at(channel)) {
+      EXPECT_EQ(input_times.count(t), 1u) << channel << " event time " << t;
+      EXPECT_GE(t, utime) << channel;
+      EXPECT_LE(t - utime, 1000000) << channel;  // latency + window (0.52 s) + a period (0.1 s)
+    }
   }
 }
 
