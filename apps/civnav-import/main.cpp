@@ -7,14 +7,14 @@
 // station, u_m and v_m the spot in the screen station's frame; the optional sigma_m is the 1-sigma
 // of each coordinate in metres, 0 or empty for the estimator's [geometry] spot_sigma_m) becomes
 // laser_spots_t messages on CIVNAV_SPOTS, one per run of consecutive rows with the same utime and
-// module. `--out` is an LCM URL
-// (`file://x.lcmlog?mode=w`, `udpm://...`) or a plain path, written as an LCM log whose event
-// timestamps are the messages' utimes. Every importer writes non-decreasing utime per channel and
-// strictly increasing utime per module: when a source's clock repeats or goes backwards, it and
-// every later message are shifted by the same offset (to just after the previous message), so
-// the spacing is kept; the number of messages restamped is reported. A row that does not parse,
-// a second spot of the same laser and screen in one message, or more than 16 spots in one are
-// reported with their line numbers and skipped.
+// module. `--out` is a plain path or a `file://x.lcmlog?mode=w` URL, written as an LCM log whose
+// event timestamps are the messages' utimes (so lcm-logplayer replays it at its own pace), or any
+// other LCM URL (`udpm://...`), published to. Every importer writes non-decreasing utime per
+// channel and strictly increasing utime per module: when a source's clock repeats or goes
+// backwards, it and every later message are shifted by the same offset (to just after the previous
+// message), so the spacing is kept; the number of messages restamped is reported. A row that does
+// not parse, a second spot of the same laser and screen in one message, or more than 16 spots in
+// one are reported with their line numbers and skipped.
 #include <lcm/lcm-cpp.hpp>
 
 #include <cerrno>
@@ -33,16 +33,20 @@
 
 namespace {
 
-// Writes messages to an LCM URL or to a plain log file.
+// Writes messages to a log file (a plain path or a file://PATH?mode=w|a URL), each event stamped
+// with its message's utime, or publishes them to any other LCM URL.
 class Output {
  public:
   explicit Output(const std::string& target) {
-    if (target.find("://") != std::string::npos) {
+    std::string path = target;
+    std::string mode = "w";
+    const bool file_url = civnav::runtime::ParseFileOutputUrl(target, &path, &mode);
+    if (!file_url && target.find("://") != std::string::npos) {
       lcm_ = std::make_unique<lcm::LCM>(target);
       if (!lcm_->good()) throw std::runtime_error("cannot open LCM URL '" + target + "'");
     } else {
-      log_ = std::make_unique<lcm::LogFile>(target, "w");
-      if (!log_->good()) throw std::runtime_error("cannot write log file '" + target + "'");
+      log_ = std::make_unique<lcm::LogFile>(path, mode);
+      if (!log_->good()) throw std::runtime_error("cannot write log file '" + path + "'");
     }
   }
   template <class T>
@@ -261,9 +265,10 @@ int main(int argc, char** argv) {
     std::cerr << "civnav-import: cannot open '" << file << "': " << std::strerror(errno) << "\n";
     return 2;
   }
-  if (out.find("://") != std::string::npos ? !lcm::LCM(out).good()
-                                           : !std::ofstream(out, std::ios::app)) {
-    std::cerr << "civnav-import: cannot open output '" << out << "'\n";
+  try {
+    const Output probe(out);
+  } catch (const std::exception& e) {
+    std::cerr << "civnav-import: cannot open output '" << out << "': " << e.what() << "\n";
     return 2;
   }
   try {

@@ -276,5 +276,35 @@ TEST(RuntimeRulesPrograms, StartupErrorsExitWithTwo) {
   EXPECT_NE(out.find("cannot open '" + (d / "missing.csv") + "'"), std::string::npos) << out;
 }
 
+// civnav-import writes a file:// URL like a plain path: events at the messages' utimes (two
+// seconds apart here), not at the wall-clock time of writing, so the log replays at its pace.
+TEST(RuntimeRulesPrograms, ImportedLogsCarryTheirUtimesAsEventTimes) {
+  Dir d("import_clock");
+  std::string out;
+  WriteText(d / "spots.csv",
+            "utime,module,screen,laser,u_m,v_m\n"
+            "1000000,0,A,0,0.1,1.0\n"
+            "3000000,0,A,0,0.1,1.0\n"
+            "5000000,0,B,1,0.2,1.1\n");
+  for (const std::string& target :
+       {std::string("'file://") + (d / "u.lcmlog") + "?mode=w'", d / "p.lcmlog"}) {
+    ASSERT_EQ(
+        RunCmd(std::string(IMPORT_EXE) + " spots " + (d / "spots.csv") + " --out " + target, &out),
+        0)
+        << out;
+  }
+  for (const char* name : {"u.lcmlog", "p.lcmlog"}) {
+    const auto log = ReadLog(d / name);
+    ASSERT_EQ(log.at("CIVNAV_SPOTS").size(), 3u) << name;
+    for (const auto& [t, utime] : log.at("CIVNAV_SPOTS")) EXPECT_EQ(t, utime) << name;
+    EXPECT_EQ(log.at("CIVNAV_SPOTS").front().first, 1000000) << name;
+  }
+  EXPECT_EQ(RunCmd(std::string(IMPORT_EXE) + " spots " + (d / "spots.csv") + " --out 'file://" +
+                       (d / "x.lcmlog") + "?speed=2'",
+                   &out),
+            2);
+  EXPECT_NE(out.find("cannot open output"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace civnav

@@ -487,6 +487,24 @@ StartupError UnknownUrlOption(const std::string& url, const std::string& option,
                       " by civnav (" + known + ")");
 }
 
+}  // namespace
+
+bool ParseFileOutputUrl(const std::string& url, std::string* path, std::string* mode) {
+  if (!IsFileUrl(url)) return false;
+  const Url u = SplitUrl(url);
+  mode->clear();
+  for (const auto& [key, value] : u.options) {
+    if (key != "mode") throw UnknownUrlOption(url, key, "written", "mode=w or mode=a only");
+    *mode = value;
+  }
+  if (*mode != "w" && *mode != "a")
+    throw StartupError("output URL '" + url + "': a file:// output needs ?mode=w or ?mode=a");
+  *path = u.base.substr(7);
+  return true;
+}
+
+namespace {
+
 StartupError BadUrlSpeed(const std::string& url, const std::string& speed) {
   return StartupError("input URL '" + url + "': speed '" + speed + "' is not a number >= 0");
 }
@@ -499,16 +517,8 @@ struct Output {
 
 Output OpenOutput(const std::string& url) {
   Output o;
-  if (IsFileUrl(url)) {
-    const Url u = SplitUrl(url);
-    std::string mode;
-    for (const auto& [key, value] : u.options) {
-      if (key != "mode") throw UnknownUrlOption(url, key, "written", "mode=w or mode=a only");
-      mode = value;
-    }
-    if (mode != "w" && mode != "a")
-      throw StartupError("output URL '" + url + "': a file:// output needs ?mode=w or ?mode=a");
-    const std::string path = u.base.substr(7);
+  std::string path, mode;
+  if (ParseFileOutputUrl(url, &path, &mode)) {
     o.log = std::make_unique<lcm::LogFile>(path, mode);
     if (!o.log->good())
       throw StartupError("cannot open output log '" + path + "': " + std::strerror(errno));

@@ -183,6 +183,10 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
 bool ParseOptions(int argc, char** argv, const ProgramSpec& spec, Options* options, bool* exit_now,
                   std::string* error);
 std::string HelpText(const ProgramSpec& spec);
+/// For a `file://PATH?mode=w|a` output URL: true, with its path and mode; false for any other URL.
+/// Throws std::runtime_error for a file:// URL without mode=w|a or with another option. Tools that
+/// write logs themselves (civnav-import) use it to write events at their messages' utimes.
+bool ParseFileOutputUrl(const std::string& url, std::string* path, std::string* mode);
 /// The project version, with `git describe --always --dirty` of the build when it was a git
 /// checkout: "0.1.0 (git 4c9684d)".
 const char* Version();
