@@ -3,6 +3,7 @@ add_subdirectory(core)          # strict configuration, errors, logging, CSV
 add_subdirectory(plot)          # PNG plots drawn with OpenCV
 add_subdirectory(displacement)  # dual laser-vision kinematics, solvers, EKF, chains
 add_subdirectory(screen)        # screen cameras: spot detection, homography
+add_subdirectory(structured_light)  # line-laser stripe: camera, laser plane, detection, profiles
 add_subdirectory(sim)           # simulators with ground truth
 add_subdirectory(convert)       # LCM messages <-> library types
 add_subdirectory(runtime)       # the LCM program loop every program shares
