@@ -2,5 +2,6 @@ civnav_add_library(structured_light
   SOURCES
     src/camera.cpp
     src/camera_io.cpp
+    src/laser.cpp
   PUBLIC_DEPS Eigen3::Eigen civnav::core
   PRIVATE_DEPS civnav::opencv)
