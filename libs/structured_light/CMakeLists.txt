@@ -3,5 +3,6 @@ civnav_add_library(structured_light
     src/camera.cpp
     src/camera_io.cpp
     src/laser.cpp
+    src/triangulate.cpp
   PUBLIC_DEPS Eigen3::Eigen civnav::core
   PRIVATE_DEPS civnav::opencv)
