@@ -2,6 +2,7 @@ civnav_add_library(structured_light
   SOURCES
     src/camera.cpp
     src/camera_io.cpp
+    src/detect.cpp
     src/laser.cpp
     src/triangulate.cpp
   PUBLIC_DEPS Eigen3::Eigen civnav::core

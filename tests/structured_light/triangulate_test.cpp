@@ -2,27 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include "test_util.h"
+
 #include <cmath>
 #include <random>
 
 namespace civnav::structured_light {
 namespace {
 
-CameraIntrinsics Distorted() {
-  CameraIntrinsics k;
-  k.fx = 600;
-  k.fy = 610;
-  k.cx = 319.5;
-  k.cy = 241.0;
-  k.k1 = -0.30;
-  k.k2 = 0.12;
-  k.p1 = 0.001;
-  k.p2 = -0.0005;
-  k.k3 = -0.01;
-  k.width = 640;
-  k.height = 480;
-  return k;
-}
+CameraIntrinsics Distorted() { return testing::DistortedCamera(); }
 
 // The paper's form with a laser above the camera tilted down 20 deg, 0.1 m off the camera.
 Triangulator PaperGeometry(const CameraIntrinsics& k) {

@@ -1,0 +1,416 @@
+#include "civnav/structured_light/detect.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <stdexcept>
+
+namespace civnav::structured_light {
+namespace {
+
+template <typename... T>
+bool Fail(std::string* error, const T&... parts) {
+  if (error) {
+    std::ostringstream m;
+    (m << ... << parts);
+    *error = m.str();
+  }
+  return false;
+}
+
+struct Region {
+  int begin = 0, end = 0;  // rows [begin, end)
+  int peak = 0;
+  double peak_value = 0, background = 0, width = 0, centre = 0;
+  bool saturated = false;
+};
+
+// Least-squares parabola y = c0 + c1 x + c2 x^2 through (x_i, y_i); the vertex offset, or
+// nullopt when the fit opens upwards or is degenerate.
+std::optional<double> ParabolaVertex(const double* x, const double* y, int n) {
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d f(1, x[i], x[i] * x[i]);
+    A += f * f.transpose();
+    b += f * y[i];
+  }
+  if (!(std::abs(A.determinant()) > 1e-9)) return std::nullopt;
+  const Eigen::Vector3d c = A.ldlt().solve(b);
+  if (!(c[2] < 0)) return std::nullopt;
+  const double v = -c[1] / (2 * c[2]);
+  if (!std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+// Region statistics on one column `I` of `n` rows (see the header for the definitions).
+Region Measure(const float* I, int n, int begin, int end, int peak, const DetectorSettings& s) {
+  Region r;
+  r.begin = begin;
+  r.end = end;
+  r.peak = peak;
+  r.peak_value = I[peak];
+  // Background: the lower of the mean levels just above and just below the region (one side may
+  // hold a neighbouring lobe).
+  const int m = static_cast<int>(std::ceil(s.background_margin_px));
+  const int gap = static_cast<int>(std::ceil(0.5 * s.expected_width_px));
+  double bg = r.peak_value;
+  for (const auto& [a, b] :
+       {std::pair<int, int>{std::max(0, begin - gap - m), std::max(0, begin - gap)},
+        std::pair<int, int>{std::min(n, end + gap), std::min(n, end + gap + m)}}) {
+    if (b <= a) continue;
+    double sum = 0;
+    for (int v = a; v < b; ++v) sum += I[v];
+    bg = std::min(bg, sum / (b - a));
+  }
+  r.background = bg;
+  // Full width at half height inside the region, edges interpolated.
+  const double half = r.background + 0.5 * (r.peak_value - r.background);
+  int lo = peak, hi = peak;
+  while (lo > begin && I[lo - 1] >= half) --lo;
+  while (hi < end - 1 && I[hi + 1] >= half) ++hi;
+  double left = lo - 0.5, right = hi + 0.5;
+  if (lo > 0 && I[lo] > I[lo - 1] && I[lo - 1] < half)
+    left = lo - (I[lo] - half) / (I[lo] - I[lo - 1]);
+  if (hi < n - 1 && I[hi] > I[hi + 1] && I[hi + 1] < half)
+    right = hi + (I[hi] - half) / (I[hi] - I[hi + 1]);
+  r.width = right - left;
+  // Saturated plateau around the peak.
+  if (r.peak_value >= s.saturation_level) {
+    r.saturated = true;
+    int s0 = peak, s1 = peak;
+    while (s0 > begin && I[s0 - 1] >= s.saturation_level) --s0;
+    while (s1 < end - 1 && I[s1 + 1] >= s.saturation_level) ++s1;
+    if (s1 > s0) {
+      r.centre = 0.5 * (s0 + s1);
+      return r;
+    }
+  }
+  if (s.centre != DetectorSettings::Centre::kCentroid && !r.saturated) {
+    // The rows at or above half height (at least the peak and its neighbours).
+    const int a = std::max(0, std::min(lo, peak - 1)), b = std::min(n - 1, std::max(hi, peak + 1));
+    double x[64], y[64];
+    int k = 0;
+    for (int v = a; v <= b && k < 64; ++v) {
+      const double val = I[v] - r.background;
+      if (s.centre == DetectorSettings::Centre::kGaussian && !(val > 0)) continue;
+      x[k] = v - peak;
+      y[k] = s.centre == DetectorSettings::Centre::kGaussian ? std::log(val) : I[v];
+      ++k;
+    }
+    if (k >= 3)
+      if (const auto off = ParabolaVertex(x, y, k); off && std::abs(*off) <= 0.5 * (b - a) + 0.5) {
+        r.centre = peak + *off;
+        return r;
+      }
+  }
+  // Centroid of I above max(threshold, the line through the values just outside the window) over
+  // the window peak +- expected width within the region: a neighbouring lobe's pedestal (a wide
+  // reflection close by) tilts that line instead of pulling the centre.
+  const int h = static_cast<int>(std::ceil(s.expected_width_px));
+  const int a = std::max(begin, peak - h), b = std::min(end - 1, peak + h);
+  double sw = 0, swv = 0;
+  const double ea = a > 0 ? I[a - 1] : s.threshold, eb = b < n - 1 ? I[b + 1] : s.threshold;
+  for (int v = a; v <= b; ++v) {
+    const double line = ea + (eb - ea) * (v - a + 1) / double(b - a + 2);
+    const double w = I[v] - std::max<double>(s.threshold, line);
+    if (w <= 0) continue;
+    sw += w;
+    swv += w * v;
+  }
+  r.centre = sw > 0 ? swv / sw : peak;
+  return r;
+}
+
+// Splits the run [a, b) of rows above the threshold into lobes: from its highest row not yet
+// taken, outwards while the value does not rise more than valley_depth * (I_p - threshold) above
+// the lowest value met on that side; repeated on the rows left.
+void Lobes(const float* I, int n, int a, int b, const DetectorSettings& s, std::vector<Region>* out,
+           std::vector<uint8_t>* taken) {
+  std::fill(taken->begin() + a, taken->begin() + b, 0);
+  for (;;) {
+    int p = -1;
+    for (int v = a; v < b; ++v)
+      if (!(*taken)[v] && (p < 0 || I[v] > I[p])) p = v;
+    if (p < 0) return;
+    const float tol = static_cast<float>(s.valley_depth * (I[p] - s.threshold));
+    int lo = p, hi = p;
+    float m = I[p];
+    while (lo > a && !(*taken)[lo - 1] && I[lo - 1] <= m + tol) m = std::min(m, I[--lo]);
+    m = I[p];
+    while (hi < b - 1 && !(*taken)[hi + 1] && I[hi + 1] <= m + tol) m = std::min(m, I[++hi]);
+    std::fill(taken->begin() + lo, taken->begin() + hi + 1, 1);
+    out->push_back(Measure(I, n, lo, hi + 1, p, s));
+  }
+}
+
+double Score(const Region& r, double column_max, const DetectorSettings& s,
+             const std::optional<double>& ref) {
+  const double range = column_max - s.threshold;
+  double score = range > 0 ? (r.peak_value - s.threshold) / range : 1.0;
+  score -=
+      s.width_weight * std::min(1.0, std::abs(r.width - s.expected_width_px) / s.expected_width_px);
+  if (ref)
+    score -= s.continuity_weight * std::min(1.0, std::abs(r.centre - *ref) / s.continuity_px);
+  return score;
+}
+
+}  // namespace
+
+bool ImageView::IsValid(std::string* error) const {
+  if (!data) return Fail(error, "image has no data");
+  if (width <= 0 || height <= 0) return Fail(error, "image size ", width, " x ", height);
+  if (stride < width * channels())
+    return Fail(error, "image stride ", stride, " < width ", width, " x ", channels(),
+                " bytes per pixel");
+  return true;
+}
+
+std::optional<LaserColour> LaserColour::Parse(const std::string& name, std::string* error) {
+  auto channel = [](const std::string& c) -> std::optional<Eigen::Vector3d> {
+    if (c == "red") return Eigen::Vector3d(1, 0, 0);
+    if (c == "green") return Eigen::Vector3d(0, 1, 0);
+    if (c == "blue") return Eigen::Vector3d(0, 0, 1);
+    return std::nullopt;
+  };
+  if (name == "grey" || name == "gray") return LaserColour{};
+  Eigen::Vector3d w;
+  const size_t dash = name.find('-');
+  if (dash == std::string::npos) {
+    const auto c = channel(name);
+    if (!c) {
+      Fail(error, "laser colour \"", name,
+           "\" is not grey, red, green, blue or a difference such as red-green");
+      return std::nullopt;
+    }
+    w = *c;
+  } else {
+    const auto a = channel(name.substr(0, dash)), b = channel(name.substr(dash + 1));
+    if (!a || !b || *a == *b) {
+      Fail(error, "laser colour \"", name,
+           "\" is not a difference of two different channels such as red-green");
+      return std::nullopt;
+    }
+    w = *a - *b;
+  }
+  return LaserColour{w.x(), w.y(), w.z()};
+}
+
+IntensityImage ToIntensity(const ImageView& im, const LaserColour& c) {
+  std::string error;
+  if (!im.IsValid(&error)) throw std::invalid_argument("structured_light::ToIntensity: " + error);
+  IntensityImage out;
+  out.width = im.width;
+  out.height = im.height;
+  out.data.resize(static_cast<size_t>(im.width) * im.height);
+  // Weights in 1/256 units: integer arithmetic, exact for 0/1/-1 weights.
+  const int wr = static_cast<int>(std::lround(c.r * 256)),
+            wg = static_cast<int>(std::lround(c.g * 256)),
+            wb = static_cast<int>(std::lround(c.b * 256));
+  const bool rgb = im.format == ImageView::Format::kRgb8;
+  for (int v = 0; v < im.height; ++v) {
+    const uint8_t* row = im.data + static_cast<size_t>(v) * im.stride;
+    uint8_t* o = out.data.data() + static_cast<size_t>(v) * im.width;
+    if (im.format == ImageView::Format::kGray8) {
+      std::copy(row, row + im.width, o);
+      continue;
+    }
+    for (int u = 0; u < im.width; ++u) {
+      const uint8_t* p = row + 3 * u;
+      const int R = rgb ? p[0] : p[2], G = p[1], B = rgb ? p[2] : p[0];
+      const int x = (wr * R + wg * G + wb * B + 128) >> 8;
+      o[u] = static_cast<uint8_t>(std::clamp(x, 0, 255));
+    }
+  }
+  return out;
+}
+
+bool DetectorSettings::IsValid(std::string* error) const {
+  auto bad = [&](const char* key, double v, const char* want) {
+    return Fail(error, "detector ", key, " = ", v, ", must be ", want);
+  };
+  if (!(threshold >= 0 && threshold < 255)) return bad("threshold", threshold, "in [0, 255)");
+  if (!(expected_width_px > 0 && std::isfinite(expected_width_px)))
+    return bad("expected_width_px", expected_width_px, "> 0");
+  if (!(width_weight >= 0 && std::isfinite(width_weight)))
+    return bad("width_weight", width_weight, ">= 0");
+  if (!(continuity_px > 0 && std::isfinite(continuity_px)))
+    return bad("continuity_px", continuity_px, "> 0");
+  if (!(continuity_weight >= 0 && std::isfinite(continuity_weight)))
+    return bad("continuity_weight", continuity_weight, ">= 0");
+  if (continuity_columns < 0) return bad("continuity_columns", continuity_columns, ">= 0");
+  if (!(background_margin_px >= 1 && background_margin_px <= 1000))
+    return bad("background_margin_px", background_margin_px, "in [1, 1000]");
+  if (!(saturation_level > threshold && saturation_level <= 255))
+    return bad("saturation_level", saturation_level, "in (threshold, 255]");
+  if (!(valley_depth > 0 && valley_depth <= 1))
+    return bad("valley_depth", valley_depth, "in (0, 1]");
+  if (max_regions < 1) return bad("max_regions", max_regions, ">= 1");
+  if (!std::isfinite(colour.r) || !std::isfinite(colour.g) || !std::isfinite(colour.b))
+    return Fail(error, "detector colour weights must be finite");
+  return true;
+}
+
+Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, const RowGate* gate) {
+  std::string error;
+  if (!s.IsValid(&error)) throw std::invalid_argument("structured_light::DetectStripe: " + error);
+  if (gate && static_cast<int>(gate->size()) != im.width)
+    throw std::invalid_argument("structured_light::DetectStripe: the row gate has " +
+                                std::to_string(gate->size()) + " columns, the image " +
+                                std::to_string(im.width));
+  const int W = im.width, H = im.height;
+  Detection d;
+  d.columns.assign(W, StripeCentre{});
+  std::vector<std::vector<Region>> candidates(W);
+  std::vector<double> column_max(W, 0);
+  std::vector<float> col(H);
+  std::vector<uint8_t> taken(H);
+  std::vector<Region> lobes;
+  const float T = static_cast<float>(s.threshold);
+  for (int u = 0; u < W; ++u) {
+    for (int v = 0; v < H; ++v) col[v] = im.data[static_cast<size_t>(v) * W + u];
+    std::vector<Region>& c = candidates[u];
+    bool any = false;
+    for (int v = 0; v < H;) {
+      if (col[v] <= T) {
+        ++v;
+        continue;
+      }
+      int e = v;
+      while (e < H && col[e] > T) ++e;
+      any = true;
+      lobes.clear();
+      Lobes(col.data(), H, v, e, s, &lobes, &taken);
+      for (const Region& r : lobes)
+        if (!gate || (r.centre >= (*gate)[u].first && r.centre <= (*gate)[u].second))
+          c.push_back(r);
+      v = e;
+    }
+    if (static_cast<int>(c.size()) > s.max_regions) {
+      std::partial_sort(
+          c.begin(), c.begin() + s.max_regions, c.end(),
+          [](const Region& a, const Region& b) { return a.peak_value > b.peak_value; });
+      c.resize(s.max_regions);
+    }
+    for (const Region& r : c) column_max[u] = std::max(column_max[u], r.peak_value);
+    if (!any)
+      ++d.empty;
+    else if (c.empty())
+      ++d.gated;
+  }
+  auto choose = [&](int u, const std::optional<double>& ref) -> const Region* {
+    const Region* best = nullptr;
+    double best_score = 0;
+    for (const Region& r : candidates[u]) {
+      const double sc = Score(r, column_max[u], s, ref);
+      if (!best || sc > best_score) {
+        best = &r;
+        best_score = sc;
+      }
+    }
+    return best;
+  };
+  // Pass 1: no continuity. Pass 2: continuity to the median of the neighbours' first choices.
+  std::vector<double> first(W, std::nan(""));
+  for (int u = 0; u < W; ++u)
+    if (const Region* r = choose(u, std::nullopt)) first[u] = r->centre;
+  std::vector<double> near;
+  for (int u = 0; u < W; ++u) {
+    if (candidates[u].empty()) continue;
+    std::optional<double> ref;
+    if (s.continuity_columns > 0 && candidates[u].size() > 1) {
+      near.clear();
+      for (int k = std::max(0, u - s.continuity_columns);
+           k <= std::min(W - 1, u + s.continuity_columns); ++k)
+        if (k != u && std::isfinite(first[k])) near.push_back(first[k]);
+      if (!near.empty()) {
+        std::nth_element(near.begin(), near.begin() + near.size() / 2, near.end());
+        ref = near[near.size() / 2];
+      }
+    }
+    const Region* r = choose(u, ref);
+    StripeCentre& out = d.columns[u];
+    out.found = true;
+    out.row = r->centre;
+    out.peak_contrast = r->peak_value - r->background;
+    out.width_px = r->width;
+    out.saturated = r->saturated;
+    out.score = Score(*r, column_max[u], s, ref);
+    out.region_begin = r->begin;
+    out.region_end = r->end;
+    ++d.found;
+  }
+  return d;
+}
+
+bool ReferenceSettings::IsValid(std::string* error) const {
+  if (kernel_rows < 1 || kernel_rows % 2 == 0 || kernel_rows > 255)
+    return Fail(error, "reference kernel_rows = ", kernel_rows, ", must be odd, in [1, 255]");
+  if (!(threshold >= 0 && threshold < 255))
+    return Fail(error, "reference threshold = ", threshold, ", must be in [0, 255)");
+  return true;
+}
+
+std::vector<ReferenceCentre> DetectReference(const IntensityImage& im, const Camera& camera,
+                                             const ReferenceSettings& s) {
+  std::string error;
+  if (!s.IsValid(&error))
+    throw std::invalid_argument("structured_light::DetectReference: " + error);
+  if (camera.intrinsics().width != im.width || camera.intrinsics().height != im.height)
+    throw std::invalid_argument("structured_light::DetectReference: image " +
+                                std::to_string(im.width) + " x " + std::to_string(im.height) +
+                                " is not the camera's size");
+  const int W = im.width, H = im.height;
+  // The undistorted image with the same K: ideal pixel -> ray -> raw pixel.
+  cv::Mat mapx(H, W, CV_32F), mapy(H, W, CV_32F);
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const Eigen::Vector2d q = camera.Unproject(Eigen::Vector2d(u, v));
+      Eigen::Vector2d raw(-1e6, -1e6);
+      if (q.norm() < camera.fold_radius()) raw = camera.Distort(q);
+      mapx.at<float>(v, u) = static_cast<float>(raw.x());
+      mapy.at<float>(v, u) = static_cast<float>(raw.y());
+    }
+  const cv::Mat src8(H, W, CV_8U, const_cast<uint8_t*>(im.data.data()));
+  cv::Mat src, und, filt;
+  src8.convertTo(src, CV_32F);
+  cv::remap(src, und, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+  cv::blur(und, filt, cv::Size(1, s.kernel_rows), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  std::vector<ReferenceCentre> out;
+  const float T = static_cast<float>(s.threshold);
+  for (int u = 0; u < W; ++u) {
+    int best_b = -1, best_e = -1;
+    for (int v = 0; v < H;) {
+      if (filt.at<float>(v, u) <= T) {
+        ++v;
+        continue;
+      }
+      int e = v;
+      while (e < H && filt.at<float>(e, u) > T) ++e;
+      if (e - v > best_e - best_b) {
+        best_b = v;
+        best_e = e;
+      }
+      v = e;
+    }
+    if (best_b < 0) continue;
+    double sw = 0, swv = 0;
+    for (int v = best_b; v < best_e; ++v) {
+      const double w = filt.at<float>(v, u);
+      sw += w;
+      swv += w * v;
+    }
+    ReferenceCentre c;
+    c.column = u;
+    c.ideal_row = swv / sw;
+    c.raw = camera.Distort(camera.Unproject(Eigen::Vector2d(u, c.ideal_row)));
+    c.region_rows = best_e - best_b;
+    out.push_back(c);
+  }
+  return out;
+}
+
+}  // namespace civnav::structured_light
