@@ -4,6 +4,7 @@ civnav_add_library(structured_light
     src/camera_io.cpp
     src/detect.cpp
     src/laser.cpp
+    src/profile.cpp
     src/triangulate.cpp
   PUBLIC_DEPS Eigen3::Eigen civnav::core
   PRIVATE_DEPS civnav::opencv)

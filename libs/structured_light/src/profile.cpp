@@ -1,0 +1,160 @@
+#include "civnav/structured_light/profile.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace civnav::structured_light {
+
+bool ProfileSettings::IsValid(std::string* error) const {
+  std::string e;
+  if (!detector.IsValid(&e)) {
+    if (error) *error = e;
+    return false;
+  }
+  if (!(min_range_m > 0 && std::isfinite(max_range_m) && max_range_m > min_range_m)) {
+    if (error) {
+      std::ostringstream m;
+      m << "range gate [" << min_range_m << ", " << max_range_m
+        << "] m must have 0 < min < max < inf";
+      *error = m.str();
+    }
+    return false;
+  }
+  return true;
+}
+
+ProfileBuilder::ProfileBuilder(Camera camera, LaserPlane plane, ProfileSettings settings)
+    : triangulator_(std::move(camera), std::move(plane)), settings_(std::move(settings)) {
+  std::string error;
+  if (!settings_.IsValid(&error))
+    throw std::invalid_argument("structured_light::ProfileBuilder: " + error);
+  if (triangulator_.camera().HasImageSize()) Prepare();
+}
+
+void ProfileBuilder::Prepare() {
+  mask_ = BuildValidityMask(triangulator_.camera());
+  const int W = mask_.width, H = mask_.height;
+  gate_.assign(W, {1.0, 0.0});  // empty interval
+  for (int u = 0; u < W; ++u) {
+    int first = -1, last = -1;
+    for (int v = 0; v < H; ++v) {
+      // A masked pixel stays inside the gate, so that a centre there is counted as masked.
+      if (mask_.at(u, v)) {
+        const auto p = triangulator_.Triangulate(Eigen::Vector2d(u, v));
+        if (!p) continue;
+        const double range = p->camera.norm();
+        if (range < settings_.min_range_m || range > settings_.max_range_m) continue;
+      }
+      if (first < 0) first = v;
+      last = v;
+    }
+    // Half a pixel of slack: a sub-pixel centre next to the last row in the gate stays in.
+    if (first >= 0) gate_[u] = {first - 0.5, last + 0.5};
+  }
+}
+
+bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* error) {
+  if (!image.IsValid(error)) return false;
+  Camera& cam = triangulator_.camera();
+  const bool had_size = cam.HasImageSize();
+  if (!cam.SetImageSize(image.width, image.height, error)) return false;
+  if (!had_size || mask_.valid.empty()) Prepare();
+  const Detection det =
+      DetectStripe(ToIntensity(image, settings_.detector.colour), settings_.detector, &gate_);
+  Profile p;
+  p.columns = image.width;
+  p.empty = det.empty;
+  p.gated = det.gated;
+  for (int u = 0; u < image.width; ++u) {
+    const StripeCentre& c = det.columns[u];
+    if (!c.found) continue;
+    const int vr = static_cast<int>(std::lround(c.row));
+    if (vr < 0 || vr >= image.height || !mask_.at(u, vr)) {
+      ++p.masked;
+      continue;
+    }
+    const auto sp = triangulator_.Triangulate(Eigen::Vector2d(u, c.row));
+    if (!sp || !sp->camera.allFinite() || !std::isfinite(sp->resolution_m)) {
+      ++p.rejected;
+      continue;
+    }
+    const double range = sp->camera.norm();
+    if (range < settings_.min_range_m || range > settings_.max_range_m) {
+      ++p.gated;
+      continue;
+    }
+    ProfilePoint q;
+    q.column = u;
+    q.u_px = u;
+    q.v_px = c.row;
+    q.camera = sp->camera;
+    q.x_m = sp->profile.x();
+    q.z_m = sp->profile.z();
+    q.resolution_m = sp->resolution_m;
+    q.peak_contrast = c.peak_contrast;
+    q.width_px = c.width_px;
+    q.flags = c.saturated ? kSaturated : 0u;
+    p.points.push_back(q);
+  }
+  *out = std::move(p);
+  return true;
+}
+
+StripeSettings LoadStripeSettings(const Config& c) {
+  StripeSettings s;
+  DetectorSettings& d = s.profile.detector;
+  const std::string D = "detector";
+  d.threshold = c.GetDoubleOr(D, "threshold", d.threshold, Bounds{0, 255, false, true});
+  d.expected_width_px =
+      c.GetDoubleOr(D, "expected_width_px", d.expected_width_px, Bounds{0, 200, true, false});
+  d.width_weight = c.GetDoubleOr(D, "width_weight", d.width_weight, Bounds::Between(0, 100));
+  d.continuity_px =
+      c.GetDoubleOr(D, "continuity_px", d.continuity_px, Bounds{0, 10000, true, false});
+  d.continuity_weight =
+      c.GetDoubleOr(D, "continuity_weight", d.continuity_weight, Bounds::Between(0, 100));
+  d.continuity_columns =
+      static_cast<int>(c.GetIntOr(D, "continuity_columns", d.continuity_columns, 0, 1000));
+  d.background_margin_px =
+      c.GetDoubleOr(D, "background_margin_px", d.background_margin_px, Bounds::Between(1, 1000));
+  d.saturation_level =
+      c.GetDoubleOr(D, "saturation_level", d.saturation_level, Bounds{0, 255, true, false});
+  d.valley_depth = c.GetDoubleOr(D, "valley_depth", d.valley_depth, Bounds{0, 1, true, false});
+  d.max_regions = static_cast<int>(c.GetIntOr(D, "max_regions", d.max_regions, 1, 1000));
+  const std::string centre =
+      c.GetChoiceOr(D, "centre", "centroid", {"centroid", "parabola", "gaussian"});
+  d.centre = centre == "centroid"   ? DetectorSettings::Centre::kCentroid
+             : centre == "parabola" ? DetectorSettings::Centre::kParabola
+                                    : DetectorSettings::Centre::kGaussian;
+  std::string error;
+  if (const std::string name = c.GetStringOr(D, "colour", ""); !name.empty()) {
+    const auto colour = LaserColour::Parse(name, &error);
+    if (!colour) c.Fail(D, "colour", error);
+    d.colour = *colour;
+  }
+  if (d.saturation_level <= d.threshold) c.Fail(D, "saturation_level", "must be above threshold");
+  s.profile.min_range_m =
+      c.GetDoubleOr("range", "min_m", s.profile.min_range_m, Bounds{0, 1e6, true, false});
+  s.profile.max_range_m =
+      c.GetDoubleOr("range", "max_m", s.profile.max_range_m, Bounds{0, 1e6, true, false});
+  if (s.profile.max_range_m <= s.profile.min_range_m)
+    c.Fail("range", "max_m", "must be above min_m");
+  s.reference.kernel_rows =
+      static_cast<int>(c.GetIntOr("reference", "kernel_rows", s.reference.kernel_rows, 1, 255));
+  if (s.reference.kernel_rows % 2 == 0) c.Fail("reference", "kernel_rows", "must be odd");
+  s.reference.threshold =
+      c.GetDoubleOr("reference", "threshold", s.reference.threshold, Bounds{0, 255, false, true});
+  // Getters mark a section known even when the key is absent, so a typo in any of these
+  // sections stays a CheckAllUsed error.
+  if (const std::string f = c.GetStringOr("camera", "file", ""); !f.empty()) s.camera = f;
+  if (const std::string plane = c.GetStringOr("laser", "plane", ""); !plane.empty()) {
+    Eigen::Vector4d abcd;
+    if (!ParsePlane(plane, &abcd, &error)) c.Fail("laser", "plane", error);
+    if (!LaserPlane::Create(abcd, &error)) c.Fail("laser", "plane", error);
+    s.plane = abcd;
+  }
+  if (!s.profile.IsValid(&error)) c.Fail(D, "", error);
+  return s;
+}
+
+}  // namespace civnav::structured_light
