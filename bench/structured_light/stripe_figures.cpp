@@ -2,14 +2,137 @@
 //   civnav_stripe_figures OUT_DIR
 // fig3_resolution.png: the range resolution r along the centre image column against the range
 // z_p, for the geometry stated below (the paper's Figure 3 in kind).
+// Then, on images rendered as in tests/structured_light (640x480 grey, one Gaussian stripe per
+// column at a known sub-pixel row, background 20, peak 204 = 80% of full scale, noise sigma 5.1 =
+// 2% of full scale, seeded), the default fast detector's centre error against the Cramer-Rao
+// bound, the share of reflection columns where it keeps the right region, and the agreement of
+// the fast and the reference path in raw pixels.
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <string>
 
 #include "civnav/plot/plot.h"
+#include "civnav/structured_light/detect.h"
 #include "civnav/structured_light/triangulate.h"
+#include "test_util.h"  // tests/structured_light: the renderer the tests use
 
 using namespace civnav::structured_light;
+
+namespace {
+
+namespace t = civnav::structured_light::testing;
+constexpr int kW = 640, kH = 480;
+double TrueCentre(int u) { return 240 + 60 * std::sin(u / 90.0) + 0.013 * u; }
+
+// The Cramer-Rao bound of the centre of A exp(-(v - c)^2 / (2 s^2)) sampled at integer rows in
+// white noise of sigma n (amplitude and background unknown: decoupled from c by symmetry):
+// sd(c) >= n / sqrt(sum_v (dI/dc)^2), averaged over the sub-pixel phase of c.
+double CramerRao(double amplitude, double s, double n) {
+  double sum_var = 0;
+  const int phases = 100;
+  for (int i = 0; i < phases; ++i) {
+    const double c = 100 + (i + 0.5) / phases;
+    double fisher = 0;
+    for (int v = 50; v < 150; ++v) {
+      const double d = v - c;
+      const double g = amplitude * d / (s * s) * std::exp(-0.5 * d * d / (s * s));
+      fisher += g * g;
+    }
+    sum_var += n * n / fisher;
+  }
+  return std::sqrt(sum_var / phases);
+}
+
+void DetectionTables() {
+  const double amplitude = 204, noise = 5.1;
+  std::printf(
+      "| stripe sigma (px) | centroid RMS (px) | parabola RMS | gaussian RMS | CRB (px) | "
+      "centroid / CRB | right region, reflection columns | fast vs reference RMS (px, "
+      "same region) | other region |\n|---|---|---|---|---|---|---|---|---|\n");
+  const Camera cam(t::DistortedCamera());
+  for (double sigma : {1.0, 2.0, 3.0}) {
+    DetectorSettings s;
+    s.expected_width_px = 2.3548 * sigma;
+    double rms[3];
+    IntensityImage im;
+    for (int m = 0; m < 3; ++m) {
+      double sum2 = 0;
+      int n = 0;
+      for (unsigned seed = 1; seed <= 8; ++seed) {
+        im = t::Render(
+            kW, kH, 20,
+            [&](int u) {
+              return std::vector<t::Line>{{TrueCentre(u), sigma, amplitude}};
+            },
+            noise, seed);
+        s.centre = static_cast<DetectorSettings::Centre>(m);
+        const auto d = DetectStripe(im, s);
+        for (int u = 0; u < kW; ++u)
+          if (d.columns[u].found) {
+            sum2 += std::pow(d.columns[u].row - TrueCentre(u), 2);
+            ++n;
+          }
+      }
+      rms[m] = std::sqrt(sum2 / n);
+    }
+    s.centre = DetectorSettings::Centre::kCentroid;
+    // 8-bit rounding adds 1/12 of a level's variance to the noise.
+    const double crb = CramerRao(amplitude, sigma, std::sqrt(noise * noise + 1.0 / 12));
+    // Reflections: 20% of the columns, 30-120% of the peak, 1-3x the width, 10-100 px away.
+    int with = 0, right = 0;
+    for (unsigned seed = 1; seed <= 8; ++seed) {
+      std::mt19937 rng(100 + seed);
+      std::uniform_real_distribution<double> p(0, 1), amp(0.3, 1.2), wid(1, 3), dist(10, 100);
+      std::vector<t::Line> refl(kW);
+      std::vector<bool> has(kW);
+      for (int u = 0; u < kW; ++u) {
+        has[u] = p(rng) < 0.2;
+        const double side = p(rng) < 0.5 ? -1 : 1;
+        refl[u] = {TrueCentre(u) + side * dist(rng), sigma * wid(rng), amplitude * amp(rng)};
+      }
+      const IntensityImage ri = t::Render(
+          kW, kH, 20,
+          [&](int u) {
+            std::vector<t::Line> l{{TrueCentre(u), sigma, amplitude}};
+            if (has[u]) l.push_back(refl[u]);
+            return l;
+          },
+          noise, seed);
+      const auto d = DetectStripe(ri, s);
+      for (int u = 0; u < kW; ++u)
+        if (has[u]) {
+          ++with;
+          right += d.columns[u].found && std::abs(d.columns[u].row - TrueCentre(u)) < 2;
+        }
+    }
+    // Two paths on the last plain image.
+    const auto fast = DetectStripe(im, s);
+    ReferenceSettings rs;
+    rs.kernel_rows = 2 * static_cast<int>(std::round(sigma)) + 1;
+    double sum2 = 0;
+    int same = 0, other = 0;
+    for (const ReferenceCentre& c : DetectReference(im, cam, rs)) {
+      const int k = static_cast<int>(std::floor(c.raw.x()));
+      if (k < 0 || k + 1 >= kW || !fast.columns[k].found || !fast.columns[k + 1].found) continue;
+      const double a = c.raw.x() - k;
+      const double dv = c.raw.y() - ((1 - a) * fast.columns[k].row + a * fast.columns[k + 1].row);
+      if (std::abs(dv) < 2) {
+        sum2 += dv * dv;
+        ++same;
+      } else {
+        ++other;
+      }
+    }
+    std::printf(
+        "| %.0f | %.4f | %.4f | %.4f | %.4f | %.2f | %d / %d (%.1f%%) | %.3f (%d columns) | "
+        "%d |\n",
+        sigma, rms[0], rms[1], rms[2], crb, rms[0] / crb, right, with, 100.0 * right / with,
+        std::sqrt(sum2 / same), same, other);
+  }
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   if (argc != 2) {
@@ -60,6 +183,7 @@ int main(int argc, char** argv) {
     std::printf("\n");
   }
   civnav::plot::SavePng(ax, out + "/fig3_resolution.png");
-  std::printf("wrote %s/fig3_resolution.png\n", out.c_str());
+  std::printf("wrote %s/fig3_resolution.png\n\n", out.c_str());
+  DetectionTables();
   return 0;
 }
