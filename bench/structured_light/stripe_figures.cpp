@@ -7,13 +7,24 @@
 // 2% of full scale, seeded), the default fast detector's centre error against the Cramer-Rao
 // bound, the share of reflection columns where it keeps the right region, and the agreement of
 // the fast and the reference path in raw pixels.
+// With KHERA_DIR (../shared/data/stripe/khera): the real images through ProfileBuilder with the
+// transcribed calibration and plane, red-green colour, threshold 40, expected width 3 px:
+// coverage and counts per image, khera_profiles.png (x_p, z_p of three images) and
+// khera_img0040_stripe.png (the centres drawn on the image).
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
 
+#include <algorithm>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "civnav/plot/plot.h"
+#include "civnav/structured_light/camera_io.h"
 #include "civnav/structured_light/detect.h"
+#include "civnav/structured_light/profile.h"
 #include "civnav/structured_light/triangulate.h"
 #include "test_util.h"  // tests/structured_light: the renderer the tests use
 
@@ -132,11 +143,79 @@ void DetectionTables() {
   }
 }
 
+void Khera(const std::string& dir, const std::string& out) {
+  const std::string calib = dir + "/calib_transcribed.yaml";
+  const CameraIntrinsics k = LoadCamera(calib);
+  cv::FileStorage fs(calib, cv::FileStorage::READ);
+  std::vector<double> abcd;
+  fs["laser_plane_ABCD"] >> abcd;
+  ProfileSettings ps;
+  ps.detector.threshold = 40;
+  ps.detector.expected_width_px = 3;
+  ps.detector.colour = *LaserColour::Parse("red-green", nullptr);
+  ps.max_range_m = 5;
+  ProfileBuilder b(Camera(k), LaserPlane(Eigen::Vector4d(abcd[0], abcd[1], abcd[2], abcd[3])), ps);
+  civnav::plot::Axes ax;
+  ax.title = "Khera images: profiles on the laser plane (transcribed calibration)";
+  ax.xlabel = "x_p (m)";
+  ax.ylabel = "z_p (m)";
+  ax.xlim = std::make_pair(-0.5, 0.5);
+  ax.ylim = std::make_pair(0.0, 1.0);
+  std::printf(
+      "\n| image | points / columns | empty | gated | masked | rejected | median r (mm/px) "
+      "| median z_p (m) |\n|---|---|---|---|---|---|---|---|\n");
+  for (const char* name : {"img0002", "img0010", "img0020", "img0030", "img0040", "img0050",
+                           "img0060", "img0070", "img0080", "img0086"}) {
+    const cv::Mat im = cv::imread(dir + "/" + name + ".jpg", cv::IMREAD_COLOR);
+    if (im.empty()) continue;
+    const ImageView view{im.cols, im.rows, static_cast<int>(im.step), ImageView::Format::kBgr8,
+                         im.data};
+    Profile p;
+    std::string error;
+    if (!b.Build(view, &p, &error)) {
+      std::printf("| %s | error: %s |\n", name, error.c_str());
+      continue;
+    }
+    std::vector<double> r, z;
+    civnav::plot::Series s;
+    s.label = name;
+    s.style = civnav::plot::Style::kPoints;
+    s.marker_size = 1.5;
+    for (const ProfilePoint& q : p.points) {
+      r.push_back(1e3 * q.resolution_m);
+      z.push_back(q.z_m);
+      s.x.push_back(q.x_m);
+      s.y.push_back(q.z_m);
+    }
+    auto median = [](std::vector<double> v) {
+      if (v.empty()) return std::nan("");
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    std::printf("| %s | %zu / %lld | %lld | %lld | %lld | %lld | %.2f | %.3f |\n", name,
+                p.points.size(), static_cast<long long>(p.columns), static_cast<long long>(p.empty),
+                static_cast<long long>(p.gated), static_cast<long long>(p.masked),
+                static_cast<long long>(p.rejected), median(r), median(z));
+    const std::string n = name;
+    if (n == "img0002" || n == "img0040" || n == "img0086") ax.series.push_back(s);
+    if (n == "img0040") {
+      cv::Mat draw = im.clone();
+      for (const ProfilePoint& q : p.points)
+        cv::circle(draw, cv::Point(q.column, static_cast<int>(std::lround(q.v_px))), 0,
+                   cv::Scalar(255, 255, 0), -1);
+      cv::imwrite(out + "/khera_img0040_stripe.png", draw);
+    }
+  }
+  civnav::plot::SavePng(ax, out + "/khera_profiles.png");
+  std::printf("wrote %s/khera_profiles.png, %s/khera_img0040_stripe.png\n", out.c_str(),
+              out.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s OUT_DIR\n", argv[0]);
+  if (argc != 2 && argc != 3) {
+    std::fprintf(stderr, "usage: %s OUT_DIR [KHERA_DIR]\n", argv[0]);
     return 2;
   }
   const std::string out = argv[1];
@@ -185,5 +264,6 @@ int main(int argc, char** argv) {
   civnav::plot::SavePng(ax, out + "/fig3_resolution.png");
   std::printf("wrote %s/fig3_resolution.png\n\n", out.c_str());
   DetectionTables();
+  if (argc == 3) Khera(argv[2], out);
   return 0;
 }
