@@ -1,8 +1,16 @@
 #include "civnav/structured_light/profile.h"
 
+#include "civnav/structured_light/camera_io.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <utility>
+#include <vector>
 
 #include "test_util.h"
 
@@ -220,6 +228,50 @@ TEST(StripeSettings, ErrorsNameFileSectionAndKey) {
             std::string::npos);
   EXPECT_NE(ConfigError("[camera]\nfiel = x\n").find("[camera] fiel"), std::string::npos);
   EXPECT_EQ(ConfigError("[detector]\nthreshold = 30\n"), "");
+}
+
+}  // namespace
+}  // namespace civnav::structured_light
+
+namespace civnav::structured_light {
+namespace {
+
+// The real Khera images through the transcribed calibration: the floor line is found in most
+// columns, every point is finite, no pixel is masked.
+TEST(Profile, RealKheraImagesGiveTheFloorLine) {
+  const std::string dir = std::string(CIVNAV_DATA_DIR) + "/stripe/khera";
+  if (!std::ifstream(dir + "/calib_transcribed.yaml"))
+    GTEST_SKIP() << "real images absent: " << dir;
+  ProfileSettings ps;
+  ps.detector.threshold = 40;
+  ps.detector.expected_width_px = 3;
+  ps.detector.colour = *LaserColour::Parse("red-green", nullptr);
+  ps.max_range_m = 5;
+  // laser_plane_ABCD of calib_transcribed.yaml.
+  ProfileBuilder b(Camera(LoadCamera(dir + "/calib_transcribed.yaml")),
+                   LaserPlane(Eigen::Vector4d(0.04493705, -0.93709475, 0.3461706, -0.16562456)),
+                   ps);
+  // The least share of columns on the floor line: img0040 has blocks hiding the stripe, img0086
+  // a red hose reel the detector takes in ~30 columns (docs/stripe.md), img0002 a few of those.
+  for (const auto& [name, least] : std::vector<std::pair<const char*, double>>{
+           {"img0002", 0.95}, {"img0040", 0.80}, {"img0086", 0.90}}) {
+    const cv::Mat im = cv::imread(dir + "/" + name + ".jpg", cv::IMREAD_COLOR);
+    ASSERT_FALSE(im.empty()) << name;
+    const ImageView view{im.cols, im.rows, static_cast<int>(im.step), ImageView::Format::kBgr8,
+                         im.data};
+    Profile p;
+    std::string e;
+    ASSERT_TRUE(b.Build(view, &p, &e)) << e;
+    EXPECT_EQ(p.masked, 0);
+    int floor = 0;
+    for (const ProfilePoint& q : p.points) {
+      ASSERT_TRUE(q.camera.allFinite() && std::isfinite(q.resolution_m));
+      floor += q.z_m > 0.45 && q.z_m < 0.62;
+    }
+    std::printf("%s: %d of %lld columns on the floor line\n", name, floor,
+                static_cast<long long>(p.columns));
+    EXPECT_GT(floor, least * p.columns) << name;
+  }
 }
 
 }  // namespace
