@@ -231,7 +231,6 @@ int main(int argc, char** argv) {
   ax.title = "Range resolution along the centre column (P_Y = 0.1 m, fx = fy = 500 px)";
   ax.xlabel = "range z_p (m)";
   ax.ylabel = "r (mm per pixel)";
-  ax.log_y = true;
   std::printf("| alpha (deg) | z_p = 0.5 m | 1 m | 2 m | 4 m | 8 m |\n|---|---|---|---|---|---|\n");
   for (double alpha_deg : {10.0, 20.0, 30.0}) {
     const Triangulator t(Camera(k), LaserPlane::Paper(alpha_deg * M_PI / 180, 0.1));
@@ -239,7 +238,7 @@ int main(int argc, char** argv) {
     s.label = "alpha = " + std::to_string(static_cast<int>(alpha_deg)) + " deg";
     for (double v = 0; v <= 479; v += 0.25) {
       const auto p = t.Triangulate({319.5, v});
-      if (!p || p->profile.z() > 10 || p->profile.z() < 0.1) continue;
+      if (!p || p->profile.z() > 5 || p->profile.z() < 0.1) continue;
       s.x.push_back(p->profile.z());
       s.y.push_back(1e3 * p->resolution_m);
     }
