@@ -42,13 +42,22 @@ TEST(Observability, SigmaPsiOfThePaperLayout) {
   EXPECT_NEAR(s[kZ], 0.05, 1e-4);
 }
 
+// Without the prior, z is known only through the second-order dependence of screen B's spots on
+// theta and phi: the smallest singular value of the column-scaled Jacobian is 2.7e-7 of the
+// largest. With the default rcond (1e-9) that direction is kept and z gets an honest, enormous
+// sigma; with rcond = 1e-6 it is truncated (rank 5), its variance stays huge and finite.
 TEST(Observability, ParallelBeamsWithoutPriorLeaveZUndetermined) {
   SolverOptions o;
   o.z_prior_sigma_m = 0;
   int rank = 0;
-  const Vector6 s = Sigmas(ModuleGeometry::Paper(), o, &rank);
+  Vector6 s = Sigmas(ModuleGeometry::Paper(), o, &rank);
+  EXPECT_EQ(rank, 6);
+  EXPECT_GT(s[kZ], 1e4);
+  o.rcond = 1e-6;
+  s = Sigmas(ModuleGeometry::Paper(), o, &rank);
   EXPECT_EQ(rank, 5);
-  EXPECT_GT(s[kZ], 1e3);  // huge but finite
+  EXPECT_GT(s[kZ], 1e4);  // huge but finite
+  EXPECT_TRUE(std::isfinite(s[kZ]));
 }
 
 TEST(Observability, DistanceMeterAndToedInBeamsShrinkZThetaPhi) {

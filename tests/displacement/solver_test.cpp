@@ -10,6 +10,8 @@
 #include <new>
 #include <random>
 
+#include <Eigen/Eigenvalues>
+
 #include "test_util.h"
 
 // Counts heap allocations, to check that Solve() does not allocate in its common path.
@@ -214,8 +216,13 @@ TEST(Solver, CovarianceIsInverseOfWhitenedNormalMatrix) {
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j)
       EXPECT_NEAR(s.covariance(i, j), C(i, j), 1e-6 * std::sqrt(C(i, i) * C(j, j)));
-  // Singular values are those of the whitened Jacobian: their squares are H's eigenvalues.
-  EXPECT_NEAR(s.singular_values.squaredNorm(), H.trace(), 1e-9 * H.trace());
+  // Singular values are those of the column-scaled whitened Jacobian (solver.h): each of their
+  // squares is an eigenvalue of D^-1 H D^-1, D = sqrt(diag H), in descending order.
+  const Vector6 Dinv = H.diagonal().cwiseSqrt().cwiseInverse();
+  const Matrix6 Hs = Dinv.asDiagonal() * H * Dinv.asDiagonal();
+  const Vector6 lambda = Eigen::SelfAdjointEigenSolver<Matrix6>(Hs).eigenvalues().reverse();
+  for (int i = 0; i < 6; ++i)
+    EXPECT_NEAR(s.singular_values[i] * s.singular_values[i], lambda[i], 1e-6 * lambda[i]) << i;
 }
 
 TEST(Solver, GateRejectsAnOutlierWithThreeLasersPerStation) {
@@ -254,7 +261,7 @@ TEST(Solver, GateDisabledKeepsEverySpot) {
   g.lasers_a.push_back(Laser{{0.3, 0.8, 0}, {0, 0, 1}});
   g.lasers_b.push_back(Laser{{-0.3, 0.8, 0}, {0, 0, -1}});
   SolverOptions o;
-  o.gate_chi2 = 0;
+  o.gate_probability = 0;
   const Solver solver(g, o);
   Observation obs = PredictAll(g, PaperTruth(), 0.001);
   obs.spots[1].uv_m.x() += 0.05;
@@ -385,7 +392,8 @@ TEST(SolverOptions, ValidationMessagesNameOptionValueAndConstraint) {
       {[](SolverOptions* o) { o->rcond = 0; }, "rcond", "0"},
       {[](SolverOptions* o) { o->z_prior_sigma_m = NAN; }, "z_prior_sigma_m", "nan"},
       {[](SolverOptions* o) { o->default_sigma_m = 0; }, "default_sigma_m", "0"},
-      {[](SolverOptions* o) { o->gate_chi2 = INFINITY; }, "gate_chi2", "inf"},
+      {[](SolverOptions* o) { o->gate_probability = 1; }, "gate_probability", "1"},
+      {[](SolverOptions* o) { o->gate_probability = NAN; }, "gate_probability", "nan"},
       {[](SolverOptions* o) { o->lm_initial_lambda = -1e-3; }, "lm_initial_lambda", "-0.001"},
   };
   for (const Case& c : cases) {

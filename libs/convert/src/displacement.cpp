@@ -12,35 +12,38 @@ bool ToObservation(const laser_spots_t& msg, const displacement::ModuleGeometry&
   obs->spots.clear();
   obs->range_m.reset();
   for (const auto& s : msg.spots) {
-    const bool on_a = s.screen == laser_spot_t::SCREEN_A;
-    // Spots on screen A come from B's lasers, spots on screen B from A's.
-    const size_t lasers = on_a ? geometry.lasers_b.size() : geometry.lasers_a.size();
-    if (s.laser < 0 || static_cast<size_t>(s.laser) >= lasers) {
-      *error = std::string("spot on screen ") + (on_a ? "A" : "B") + " from laser " +
-               std::to_string(s.laser) + ", but station " + (on_a ? "B" : "A") + " has " +
-               std::to_string(lasers) + " lasers";
+    if (s.screen != laser_spot_t::SCREEN_A && s.screen != laser_spot_t::SCREEN_B) {
+      *error = "spot with screen " + std::to_string(s.screen) + " (neither A nor B)";
       return false;
     }
-    for (const auto& other : obs->spots) {
-      if (other.screen == (on_a ? Screen::kA : Screen::kB) && other.laser == s.laser) {
-        *error = "two spots of laser " + std::to_string(s.laser) + " on one screen";
-        return false;
-      }
-    }
     displacement::Spot spot;
-    spot.screen = on_a ? Screen::kA : Screen::kB;
+    spot.screen = s.screen == laser_spot_t::SCREEN_A ? Screen::kA : Screen::kB;
     spot.laser = s.laser;
     spot.uv_m = {s.u_m, s.v_m};
-    spot.sigma_m = s.sigma_m > 0 ? s.sigma_m : default_sigma_m;
+    spot.sigma_m = s.sigma_m == 0 ? default_sigma_m : s.sigma_m;
     obs->spots.push_back(spot);
   }
   if (!msg.distances.empty()) {
-    if (!geometry.distance_meter) {
-      *error = "a distance reading, but no [distance_meter] is configured";
-      return false;
-    }
     obs->range_m = msg.distances[0].range_m;
-    obs->range_sigma_m = msg.distances[0].sigma_m > 0 ? msg.distances[0].sigma_m : default_sigma_m;
+    obs->range_sigma_m = msg.distances[0].sigma_m == 0 ? default_sigma_m : msg.distances[0].sigma_m;
+  }
+  // The one validation of spots against the geometry (the solver and the EKF apply the same).
+  int index = -1;
+  if (const char* problem =
+          displacement::CheckObservation(geometry, *obs, default_sigma_m, &index)) {
+    *error = problem;
+    if (index >= 0) {
+      const auto& s = obs->spots[index];
+      *error += std::string(" (spot ") + std::to_string(index) + ": laser " +
+                std::to_string(s.laser) + " on screen " + (s.screen == Screen::kA ? "A" : "B") +
+                "; station " + (s.screen == Screen::kA ? "B" : "A") + " has " +
+                std::to_string(s.screen == Screen::kA ? geometry.lasers_b.size()
+                                                      : geometry.lasers_a.size()) +
+                " lasers)";
+    }
+    obs->spots.clear();
+    obs->range_m.reset();
+    return false;
   }
   return true;
 }
@@ -86,6 +89,10 @@ int8_t ToStatusCode(displacement::SolveStatus status) {
       return displacement_t::STATUS_TOO_FEW_SPOTS;
     case S::kInvalidInput:
       return displacement_t::STATUS_INVALID;
+    case S::kUnresolvedOutlier:
+      return displacement_t::STATUS_UNRESOLVED_OUTLIER;
+    case S::kStuck:
+      return displacement_t::STATUS_STUCK;
   }
   return displacement_t::STATUS_INVALID;
 }

@@ -95,7 +95,11 @@ EstimatorSettings LoadEstimatorSettings(const Config& c) {
   o.step_tolerance = c.GetDoubleOr("solver", "step_tolerance", 1e-12, Bounds::Positive());
   o.rcond = c.GetDoubleOr("solver", "rcond", 1e-9, Bounds::Open(0, 1));
   o.z_prior_sigma_m = c.GetDoubleOr("solver", "z_prior_sigma_m", 0.05, Bounds::NonNegative());
-  o.gate_chi2 = c.GetDoubleOr("solver", "gate_chi2", 13.8155, Bounds::NonNegative());
+  if (c.Has("solver", "gate_chi2"))
+    c.Fail("solver", "gate_chi2",
+           "replaced by gate_probability (the test's probability, e.g. 0.999; 0 disables)");
+  o.gate_probability =
+      c.GetDoubleOr("solver", "gate_probability", 0.999, Bounds{0, 1, false, true});  // [0, 1)
   o.default_sigma_m = spot_sigma;
   if (o.z_prior_sigma_m == 0 && !s.geometry.distance_meter)
     c.Fail("solver", "z_prior_sigma_m",
@@ -118,7 +122,7 @@ EstimatorSettings LoadEstimatorSettings(const Config& c) {
     if (c.Has("ekf", "initial_sigma"))
       s.ekf.initial_sigma = Vec6(c.GetDoubles("ekf", "initial_sigma", 6, Bounds::Positive()));
     s.ekf.default_sigma_m = spot_sigma;
-    s.ekf.gate_chi2 = o.gate_chi2;
+    s.ekf.gate_probability = o.gate_probability;
     if (!s.ekf.IsValid(&error)) c.Fail("ekf", "", error);
   }
 

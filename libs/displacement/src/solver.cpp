@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "civnav/core/chi2.h"
 #include "kinematics_internal.h"
 
 namespace civnav::displacement {
@@ -122,54 +123,72 @@ bool Evaluate(const Problem& p, const Vector6& P, bool jacobian, Linearization* 
   return true;
 }
 
-// Singular values and right singular vectors of the whitened Jacobian J, by one of two routes:
-//  - well conditioned (lambda_min >= kEigenTrust * lambda_max of H = J^T J, so every singular
+// Column scaling of the whitened Jacobian (see solver.h): D = column norms, 1 for a zero column.
+constexpr double kMinColumnNorm = 1e-100;
+inline Vector6 ColumnScale(const Matrix6& H) {
+  Vector6 d = H.diagonal().cwiseMax(0.0).cwiseSqrt();
+  for (int i = 0; i < 6; ++i)
+    if (!(d[i] >= kMinColumnNorm)) d[i] = 1.0;
+  return d;
+}
+
+// Largest scaled variance given to a truncated direction (keeps the covariance finite).
+constexpr double kMaxTruncatedVariance = 1e30;
+
+// Singular values and right singular vectors of the scaled whitened Jacobian Js = J D^-1, by one
+// of two routes:
+//  - well conditioned (lambda_min >= kEigenTrust * lambda_max of Hs = Js^T Js, so every singular
 //    value is far above rcond * s_max and known to ~1e-6 relative accuracy): the symmetric
-//    eigendecomposition of H, s = sqrt(lambda). This is the common, fast path.
-//  - otherwise: a Householder QR of [J r] (J = Q [R; 0]) and a Jacobi SVD R = U S V^T, accurate
+//    eigendecomposition of Hs, s = sqrt(lambda). This is the common, fast path.
+//  - otherwise: a Householder QR of [Js r] (Js = Q [R; 0]) and a Jacobi SVD R = U S V^T, accurate
 //    down to the smallest singular values, so the truncation rule is applied faithfully.
 struct Decomposition {
+  Vector6 D = Vector6::Ones();  // column scale
   Vector6 s = Vector6::Zero();  // descending
   Matrix6 U = Matrix6::Identity();
   Matrix6 V = Matrix6::Identity();
   Vector6 qtr = Vector6::Zero();  // (Q^T r)[0:6], QR route
-  Vector6 g = Vector6::Zero();    // J^T r, eigen route
+  Vector6 gs = Vector6::Zero();   // Js^T r, eigen route
   bool from_normal_equations = false;
   double threshold = 0.0;  // rcond * s_max
   int rank = 0;
 
-  // Truncated pseudo-inverse step J+ r.
-  Vector6 Step() const {
+  // Truncated (and, with lambda > 0, Levenberg-Marquardt damped) pseudo-inverse step, unscaled:
+  // D^-1 sum over kept k of v_k s_k (u_k^T r) / (s_k^2 + lambda).
+  Vector6 Step(double lambda) const {
     Vector6 c;
     if (from_normal_equations) {
-      c = V.transpose() * g;
-      for (int i = 0; i < 6; ++i) c[i] = (i < rank) ? c[i] / (s[i] * s[i]) : 0.0;
+      c = V.transpose() * gs;
+      for (int i = 0; i < 6; ++i) c[i] = (i < rank) ? c[i] / (s[i] * s[i] + lambda) : 0.0;
     } else {
       c = U.transpose() * qtr;
-      for (int i = 0; i < 6; ++i) c[i] = (i < rank) ? c[i] / s[i] : 0.0;
+      for (int i = 0; i < 6; ++i) c[i] = (i < rank) ? c[i] * s[i] / (s[i] * s[i] + lambda) : 0.0;
     }
-    return V * c;
+    return (V * c).cwiseQuotient(D);
   }
 
-  // (J^T J)^-1 with singular values clamped up to the threshold.
+  // D^-1 (Js^T Js)^+ D^-1 with the truncated directions' variance of the rule in solver.h.
   Matrix6 Covariance() const {
     if (!(s[0] > 0.0) || !(threshold > 0.0)) return Matrix6::Identity() * kUnknownVariance;
+    const double truncated =
+        std::min(std::max(kUnknownVariance, 1.0 / (threshold * threshold)), kMaxTruncatedVariance);
     Vector6 w;
-    for (int i = 0; i < 6; ++i) {
-      const double si = std::max(s[i], threshold);
-      w[i] = std::min(1.0 / (si * si), kUnknownVariance);
-    }
-    Matrix6 C = V * w.asDiagonal() * V.transpose();
+    for (int i = 0; i < 6; ++i) w[i] = i < rank ? 1.0 / (s[i] * s[i]) : truncated;
+    const Vector6 Dinv = D.cwiseInverse();
+    Matrix6 C = Dinv.asDiagonal() * (V * w.asDiagonal() * V.transpose()) * Dinv.asDiagonal();
     return 0.5 * (C + C.transpose());
   }
 };
 
-// Smallest lambda_min / lambda_max of J^T J for which its eigendecomposition is used.
+// Smallest lambda_min / lambda_max of Js^T Js for which its eigendecomposition is used.
 constexpr double kEigenTrust = 1e-10;
 
 void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
+  d->D = ColumnScale(lin.H);
+  const Vector6 Dinv = d->D.cwiseInverse();
   {
-    Eigen::SelfAdjointEigenSolver<Matrix6> es(lin.H);  // ascending eigenvalues
+    const Matrix6 Hs = Dinv.asDiagonal() * lin.H * Dinv.asDiagonal();
+    Eigen::SelfAdjointEigenSolver<Matrix6> es(Hs);  // ascending eigenvalues
     const Vector6& lambda = es.eigenvalues();
     const double lmax = lambda[5], lmin = lambda[0];
     if (es.info() == Eigen::Success && lmax > 0.0 &&
@@ -178,7 +197,7 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
         d->s[i] = std::sqrt(lambda[5 - i]);
         d->V.col(i) = es.eigenvectors().col(5 - i);
       }
-      d->g = lin.g;
+      d->gs = lin.g.cwiseProduct(Dinv);
       d->from_normal_equations = true;
       d->threshold = rcond * d->s[0];
       d->rank = 6;
@@ -188,7 +207,7 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
   d->from_normal_equations = false;
   const int m = lin.rows;
   Eigen::Matrix<double, kMaxRows, 7> A;
-  A.topLeftCorner(m, 6) = lin.J.topRows(m);
+  A.topLeftCorner(m, 6) = lin.J.topRows(m) * Dinv.asDiagonal();
   A.col(6).head(m) = lin.r.head(m);
   const int kmax = std::min(m, 6);
   for (int k = 0; k < kmax; ++k) {
@@ -231,73 +250,73 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
     if (d->s[i] > 0.0 && d->s[i] >= d->threshold) ++d->rank;
 }
 
-// Cholesky (LDL^T, no pivoting) solve of the 6x6 normal equations A x = b. False when a pivot is
-// below kMinScaledPivot times its diagonal entry: a pivot of the column-scaled matrix
-// D^-1 A D^-1 (unit diagonal) is d_i / A_ii, so this is a scale-free test of near-singularity.
-inline bool SolveNormalEquations(const Matrix6& A, const Vector6& b, Vector6* x) {
+// LDL^T (no pivoting) of a 6x6 symmetric matrix with unit diagonal (scaled normal equations).
+// False when a pivot is below kMinScaledPivot (near-singular).
+struct Ldlt {
   double L[6][6];
   double d[6];
-  for (int j = 0; j < 6; ++j) {
-    double dj = A(j, j);
-    for (int k = 0; k < j; ++k) dj -= L[j][k] * L[j][k] * d[k];
-    if (!(dj >= kMinScaledPivot * A(j, j)) || !(dj > 0.0)) return false;
-    d[j] = dj;
-    for (int i = j + 1; i < 6; ++i) {
-      double v = A(i, j);
-      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k] * d[k];
-      L[i][j] = v / dj;
+
+  bool Factor(const Matrix6& A) {
+    for (int j = 0; j < 6; ++j) {
+      double dj = A(j, j);
+      for (int k = 0; k < j; ++k) dj -= L[j][k] * L[j][k] * d[k];
+      if (!(dj >= kMinScaledPivot * A(j, j)) || !(dj > 0.0)) return false;
+      d[j] = dj;
+      for (int i = j + 1; i < 6; ++i) {
+        double v = A(i, j);
+        for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k] * d[k];
+        L[i][j] = v / dj;
+      }
+    }
+    return true;
+  }
+
+  void Solve(const Vector6& b, Vector6* x) const {
+    double y[6];
+    for (int i = 0; i < 6; ++i) {
+      double v = b[i];
+      for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
+      y[i] = v;
+    }
+    for (int i = 5; i >= 0; --i) {
+      double v = y[i] / d[i];
+      for (int k = i + 1; k < 6; ++k) v -= L[k][i] * (*x)[k];
+      (*x)[i] = v;
     }
   }
-  double y[6];
-  for (int i = 0; i < 6; ++i) {
-    double v = b[i];
-    for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
-    y[i] = v;
-  }
-  for (int i = 5; i >= 0; --i) {
-    double v = y[i] / d[i];
-    for (int k = i + 1; k < 6; ++k) v -= L[k][i] * (*x)[k];
-    (*x)[i] = v;
-  }
-  return true;
-}
 
-inline Vector6 ColumnNorms(const Matrix6& H) { return H.diagonal().cwiseMax(0.0).cwiseSqrt(); }
+  // trace(A^-1) = sum_i |row i of L^-1|^2 / d_i, since A^-1 = L^-T D^-1 L^-1.
+  double TraceOfInverse() const {
+    double M[6][6] = {};  // L^-1, unit lower triangular
+    for (int i = 0; i < 6; ++i) {
+      M[i][i] = 1.0;
+      for (int j = 0; j < i; ++j) {
+        double v = 0.0;
+        for (int k = j; k < i; ++k) v -= L[i][k] * M[k][j];
+        M[i][j] = v;
+      }
+    }
+    double t = 0.0;
+    for (int j = 0; j < 6; ++j)
+      for (int i = j; i < 6; ++i) t += M[i][j] * M[i][j] / d[i];
+    return t;
+  }
+};
 
 // Builds the rows of a solve from an observation. Returns kConverged when fine, else the error.
 SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const Observation& obs,
                          Problem* p, const char** message) {
+  if (const char* problem = CheckObservation(g, obs, o.default_sigma_m)) {
+    *message = problem;
+    return SolveStatus::kInvalidInput;
+  }
   const int n_b = static_cast<int>(g.lasers_b.size());  // lasers seen on screen A
   const int n_a = static_cast<int>(g.lasers_a.size());  // lasers seen on screen B
   int slot[2][kMaxLasersPerStation];
   for (auto& s : slot)
     for (int& v : s) v = -1;
-  if (obs.spots.size() > static_cast<size_t>(kMaxSpots)) {
-    *message = "more spots than lasers";
-    return SolveStatus::kInvalidInput;
-  }
-  for (size_t i = 0; i < obs.spots.size(); ++i) {
-    const Spot& s = obs.spots[i];
-    const int screen = static_cast<int>(s.screen);
-    if (screen != 0 && screen != 1) {
-      *message = "spot with an unknown screen";
-      return SolveStatus::kInvalidInput;
-    }
-    const int n = screen == 0 ? n_b : n_a;
-    if (s.laser < 0 || s.laser >= n) {
-      *message = "spot with a laser index out of range";
-      return SolveStatus::kInvalidInput;
-    }
-    if (!s.uv_m.allFinite() || !ObservedSigmaValid(s.sigma_m, o.default_sigma_m)) {
-      *message = "spot with a non-finite coordinate or a sigma out of range";
-      return SolveStatus::kInvalidInput;
-    }
-    if (slot[screen][s.laser] >= 0) {
-      *message = "two spots of the same laser on the same screen";
-      return SolveStatus::kInvalidInput;
-    }
-    slot[screen][s.laser] = static_cast<int>(i);
-  }
+  for (size_t i = 0; i < obs.spots.size(); ++i)
+    slot[static_cast<int>(obs.spots[i].screen)][obs.spots[i].laser] = static_cast<int>(i);
   p->n_spots = 0;
   for (int screen = 0; screen < 2; ++screen) {
     const int n = screen == 0 ? n_b : n_a;
@@ -315,14 +334,6 @@ SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const 
   }
   p->has_range = false;
   if (obs.range_m) {
-    if (!g.distance_meter) {
-      *message = "a range but no distance meter in the geometry";
-      return SolveStatus::kInvalidInput;
-    }
-    if (!std::isfinite(*obs.range_m) || !ObservedSigmaValid(obs.range_sigma_m, o.default_sigma_m)) {
-      *message = "non-finite range or a range sigma out of range";
-      return SolveStatus::kInvalidInput;
-    }
     p->has_range = true;
     p->meter = &*g.distance_meter;
     p->range = *obs.range_m;
@@ -338,6 +349,38 @@ SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const 
   return SolveStatus::kConverged;
 }
 
+// The step at *lin with damping lambda (0: Gauss-Newton), in the rank of the truncation rule:
+// by Cholesky of the scaled normal equations when they provably have rank 6, else from the
+// decomposition (then *decomposed = true and *dec holds it).
+Vector6 ComputeStep(const Linearization& lin, double rcond, double lambda, Decomposition* dec,
+                    bool* decomposed) {
+  if (!*decomposed) {
+    const Vector6 D = ColumnScale(lin.H);
+    const Vector6 Dinv = D.cwiseInverse();
+    const Matrix6 Hs = Dinv.asDiagonal() * lin.H * Dinv.asDiagonal();
+    const Vector6 gs = lin.g.cwiseProduct(Dinv);
+    Ldlt f;
+    // lambda_min(Hs) >= 1 / trace(Hs^-1) and lambda_max(Hs) <= trace(Hs) <= 6 (unit diagonal):
+    // then every singular value of Js is >= rcond * s_max and nothing is truncated.
+    if (f.Factor(Hs) && 1.0 / f.TraceOfInverse() >= 6.0 * rcond * rcond) {
+      Vector6 xs;
+      if (lambda > 0.0) {
+        Matrix6 A = Hs;
+        A.diagonal().array() += lambda;
+        Ldlt fa;
+        if (!fa.Factor(A)) return Vector6::Constant(NAN);
+        fa.Solve(gs, &xs);
+      } else {
+        f.Solve(gs, &xs);
+      }
+      return xs.cwiseProduct(Dinv);
+    }
+    Decompose(lin, rcond, dec);
+    *decomposed = true;
+  }
+  return dec->Step(lambda);
+}
+
 // Iterates from *P, where *lin has been evaluated (with the Jacobian). On return *lin is the
 // linearisation at *P and *dec its decomposition (unless kDiverged).
 SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
@@ -346,25 +389,15 @@ SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
   Linearization* lin = *current;
   Linearization* trial = *spare;
   const bool lm = o.method == SolverOptions::Method::kLevenbergMarquardt;
-  double lambda = o.lm_initial_lambda;
+  double lambda = lm ? o.lm_initial_lambda : 0.0;
+  bool decomposed = false;  // *dec belongs to *lin
   for (int k = 0; k < o.max_iterations;) {
-    const Vector6 dc = ColumnNorms(lin->H);
-    Vector6 step;
-    bool decomposed = false;
-    bool solved;
-    if (lm) {
-      // Marquardt: damp each parameter in proportion to its diagonal (scale-free); a parameter
-      // the rows do not touch gets a unit diagonal and a zero step.
-      Matrix6 A = lin->H;
-      for (int i = 0; i < 6; ++i) A(i, i) = A(i, i) > 0.0 ? A(i, i) * (1.0 + lambda) : 1.0;
-      solved = SolveNormalEquations(A, lin->g, &step);
-    } else {
-      solved = SolveNormalEquations(lin->H, lin->g, &step);
-    }
-    if (!solved || !step.allFinite()) {
-      Decompose(*lin, o.rcond, dec);
+    const Vector6 dc = ColumnScale(lin->H);
+    Vector6 step = ComputeStep(*lin, o.rcond, lambda, dec, &decomposed);
+    if (!step.allFinite()) {
+      if (!decomposed) Decompose(*lin, o.rcond, dec);
       decomposed = true;
-      step = dec->Step();
+      step = dec->Step(lambda);
     }
     ++k;
     ++*iterations;
@@ -381,27 +414,29 @@ SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
         *message = "a beam missed its screen or the cost became non-finite";
         return SolveStatus::kDiverged;
       }
+      decomposed = false;
       *P = next;
       if (trace) trace->push_back(*P);
       continue;
     }
-    if (Evaluate(prob, next, true, trial) && trial->cost <= lin->cost) {
+    if (next.allFinite() && Evaluate(prob, next, true, trial) && trial->cost <= lin->cost) {
       std::swap(lin, trial);
       *current = lin;
       *spare = trial;
+      decomposed = false;
       *P = next;
       if (trace) trace->push_back(*P);
       lambda = std::max(lambda * 0.1, 1e-15);
     } else {
       lambda *= 10.0;
       if (lambda > kMaxLambda) {
-        Decompose(*lin, o.rcond, dec);
-        *message = "LM: no step decreases the cost";
-        return dec->rank < 6 ? SolveStatus::kRankDeficient : SolveStatus::kConverged;
+        if (!decomposed) Decompose(*lin, o.rcond, dec);
+        *message = "LM at its damping limit: no step decreases the cost";
+        return SolveStatus::kStuck;
       }
     }
   }
-  Decompose(*lin, o.rcond, dec);
+  if (!decomposed) Decompose(*lin, o.rcond, dec);
   *message = "max_iterations reached";
   return SolveStatus::kMaxIterations;
 }
@@ -417,9 +452,62 @@ SolveStatus Iterate(const Problem& prob, const SolverOptions& o, Vector6* P, Lin
   return status;
 }
 
-bool AllFinite(const Vector6& v) { return v.allFinite(); }
+// The standardised statistic of each spot of a converged solve (rule in solver.h): w[k] and the
+// rank dof[k] of its 2x2 block of (I - Hat).
+void SpotStatistics(const Problem& prob, const Linearization& lin, const Decomposition& dec,
+                    double* w, int* dof) {
+  const Vector6 Dinv = dec.D.cwiseInverse();
+  for (int k = 0; k < prob.n_spots; ++k) {
+    // Rows of U_kept = Js V S^-1 for this spot.
+    const Eigen::Matrix<double, 2, 6> Js = lin.J.block<2, 6>(2 * k, 0) * Dinv.asDiagonal();
+    Eigen::Matrix<double, 2, 6> Uk = Js * dec.V;
+    for (int i = 0; i < 6; ++i)
+      Uk.col(i) = i < dec.rank ? Eigen::Vector2d(Uk.col(i) / dec.s[i]) : Eigen::Vector2d::Zero();
+    const Eigen::Matrix2d B = Eigen::Matrix2d::Identity() - Uk * Uk.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(0.5 * (B + B.transpose()));
+    const Eigen::Vector2d rk = lin.r.segment<2>(2 * k);
+    w[k] = 0.0;
+    dof[k] = 0;
+    for (int j = 0; j < 2; ++j) {
+      const double lambda = es.eigenvalues()[j];
+      if (!(lambda > kMinSpotRedundancy)) continue;
+      const double e = es.eigenvectors().col(j).dot(rk);
+      w[k] += e * e / lambda;
+      ++dof[k];
+    }
+  }
+}
 
 }  // namespace
+
+const char* CheckObservation(const ModuleGeometry& g, const Observation& obs,
+                             double default_sigma_m, int* spot_index) {
+  const int n_b = static_cast<int>(g.lasers_b.size());  // lasers seen on screen A
+  const int n_a = static_cast<int>(g.lasers_a.size());  // lasers seen on screen B
+  if (obs.spots.size() > static_cast<size_t>(n_a + n_b)) return "more spots than lasers";
+  bool seen[2][kMaxLasersPerStation] = {};
+  for (size_t i = 0; i < obs.spots.size(); ++i) {
+    const Spot& s = obs.spots[i];
+    if (spot_index) *spot_index = static_cast<int>(i);
+    const int screen = static_cast<int>(s.screen);
+    if (screen != 0 && screen != 1) return "spot with an unknown screen";
+    if (s.laser < 0 || s.laser >= (screen == 0 ? n_b : n_a))
+      return "spot with a laser index out of range";
+    if (!s.uv_m.allFinite()) return "spot with a non-finite coordinate";
+    if (!ObservedSigmaValid(s.sigma_m, default_sigma_m)) return "spot with a sigma out of range";
+    if (seen[screen][s.laser]) return "two spots of the same laser on the same screen";
+    seen[screen][s.laser] = true;
+  }
+  if (spot_index) *spot_index = -1;
+  if (obs.range_m) {
+    if (!g.distance_meter) return "a range but no distance meter in the geometry";
+    if (!std::isfinite(*obs.range_m) || !(*obs.range_m > 0.0))
+      return "non-finite or non-positive range";
+    if (!ObservedSigmaValid(obs.range_sigma_m, default_sigma_m))
+      return "a range sigma out of range";
+  }
+  return nullptr;
+}
 
 bool SolverOptions::IsValid(std::string* error) const {
   std::ostringstream m;
@@ -437,9 +525,9 @@ bool SolverOptions::IsValid(std::string* error) const {
   } else if (!SigmaInRange(default_sigma_m)) {
     m << "SolverOptions::default_sigma_m = " << default_sigma_m << ", must be in [" << kMinSigmaM
       << ", " << kMaxSigmaM << "]";
-  } else if (!std::isfinite(gate_chi2)) {
-    m << "SolverOptions::gate_chi2 = " << gate_chi2
-      << ", must be finite (> 0 enables the gate, <= 0 disables it)";
+  } else if (!(gate_probability == 0.0 || (gate_probability > 0.0 && gate_probability < 1.0))) {
+    m << "SolverOptions::gate_probability = " << gate_probability
+      << ", must be in (0, 1) (or 0, which disables the consistency test)";
   } else if (!std::isfinite(lm_initial_lambda) || lm_initial_lambda <= 0.0) {
     m << "SolverOptions::lm_initial_lambda = " << lm_initial_lambda << ", must be finite and > 0";
   } else {
@@ -463,6 +551,10 @@ const char* ToString(SolveStatus status) {
       return "TOO_FEW_SPOTS";
     case SolveStatus::kInvalidInput:
       return "INVALID_INPUT";
+    case SolveStatus::kUnresolvedOutlier:
+      return "UNRESOLVED_OUTLIER";
+    case SolveStatus::kStuck:
+      return "STUCK";
   }
   return "UNKNOWN";
 }
@@ -473,6 +565,16 @@ std::string SolveSummary::BriefReport() const {
     << iterations << ", cost " << initial_cost << " -> " << final_cost << ", residual rms "
     << residual_rms << " m, rank " << rank << "/6, spots used " << spots_used << ", rejected "
     << spots_rejected;
+  if (!rejected_spot_indices.empty()) {
+    m << " [";
+    for (size_t i = 0; i < rejected_spot_indices.size(); ++i)
+      m << (i ? " " : "") << rejected_spot_indices[i];
+    m << "]";
+  }
+  if (tested)
+    m << ", test " << test_statistic << " vs " << test_threshold << " (" << redundancy << " dof)";
+  else
+    m << ", untested (redundancy " << redundancy << ")";
   return m.str();
 }
 
@@ -490,6 +592,9 @@ Solver::Solver(ModuleGeometry geometry, SolverOptions options)
       << " disables the z prior, but z is unobservable (parallel beams, no distance meter)";
     throw std::invalid_argument(m.str());
   }
+  if (options_.gate_probability > 0.0)
+    for (int dof = 1; dof <= kMaxRows; ++dof)
+      quantile_[dof] = ChiSquareQuantile(options_.gate_probability, dof);
 }
 
 SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6* estimate,
@@ -501,7 +606,7 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
     trace->clear();
     trace->push_back(start);
   }
-  if (!AllFinite(start)) {
+  if (!start.allFinite()) {
     summary.status = SolveStatus::kInvalidInput;
     summary.message = "non-finite start";
     return summary;
@@ -519,33 +624,108 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
     return summary;
   }
   summary.initial_cost = lin.cost;
-  SolveStatus status;
-  while (true) {
+  SolveStatus status =
+      Iterate(prob, options_, &P, &lin, &trial, &dec, &summary.iterations, &summary.message, trace);
+  if (status == SolveStatus::kDiverged) {
+    summary.status = status;
+    return summary;
+  }
+  // The consistency test, and outliers located where they can be (rule in solver.h).
+  Vector6 all_spots_estimate = P;
+  Linearization all_spots_lin;
+  Decomposition all_spots_dec;
+  bool removed = false;
+  while (IsUsable(status) && options_.gate_probability > 0.0) {
+    summary.redundancy = lin.rows - dec.rank;
+    summary.test_statistic = 2.0 * lin.cost;
+    summary.tested = summary.redundancy > 0;
+    if (!summary.tested) {
+      summary.test_threshold = 0.0;
+      if (removed) {
+        status = SolveStatus::kUnresolvedOutlier;
+        summary.message = "the subset left without the outlier has no redundancy to check it";
+      } else {
+        summary.message = "step below tolerance; no redundancy: consistency not tested";
+      }
+      break;
+    }
+    summary.test_threshold = quantile_[summary.redundancy];
+    if (summary.test_statistic <= summary.test_threshold) {
+      if (removed) summary.message = "solved without the rejected spots: the rest pass the test";
+      break;
+    }
+    if (!removed) {
+      all_spots_estimate = P;
+      all_spots_lin = lin;
+      all_spots_dec = dec;
+    }
+    double w[kMaxSpots];
+    int dof[kMaxSpots];
+    SpotStatistics(prob, lin, dec, w, dof);
+    int candidate = -1, n_candidates = 0, best = -1;
+    summary.untestable_spots = 0;
+    for (int k = 0; k < prob.n_spots; ++k) {
+      if (dof[k] == 0) {
+        ++summary.untestable_spots;
+        continue;
+      }
+      if (best < 0 || w[k] > w[best]) best = k;
+      const int rest = summary.redundancy - dof[k];
+      if (rest > 0 && summary.test_statistic - w[k] <= quantile_[rest]) {
+        candidate = k;
+        ++n_candidates;
+      }
+    }
+    bool tied = false;
+    if (n_candidates == 1) {
+      for (int k = 0; k < prob.n_spots; ++k)
+        if (k != candidate && dof[k] > 0 && w[k] >= (1.0 - kTieTolerance) * w[candidate])
+          tied = true;
+    }
+    if (n_candidates != 1 || tied || candidate != best) {
+      status = SolveStatus::kUnresolvedOutlier;
+      summary.message = n_candidates == 0
+                            ? "inconsistent frame: no single spot explains it"
+                            : "inconsistent frame: the outlier cannot be located (tied candidates)";
+      break;
+    }
+    summary.rejected_spot_indices.push_back(prob.spot_index[candidate]);
+    prob.RemoveSpot(candidate);
+    removed = true;
+    if (prob.n_spots == 0 && !prob.has_range) {
+      status = SolveStatus::kUnresolvedOutlier;
+      summary.message = "no spot left after removing the outlier";
+      break;
+    }
+    if (!Evaluate(prob, P, true, &lin)) {
+      status = SolveStatus::kUnresolvedOutlier;
+      summary.message = "a beam misses its screen after removing the outlier";
+      break;
+    }
     status = Iterate(prob, options_, &P, &lin, &trial, &dec, &summary.iterations, &summary.message,
                      trace);
     if (status == SolveStatus::kDiverged) {
-      summary.status = status;
-      return summary;
+      status = SolveStatus::kUnresolvedOutlier;
+      summary.message = "the subset without the outlier diverged";
+      break;
     }
-    if (status == SolveStatus::kMaxIterations || options_.gate_chi2 <= 0.0) break;
-    if (lin.rows - dec.rank < 2 || prob.n_spots < 2) break;
-    int worst = -1;
-    double worst_d2 = options_.gate_chi2;
-    for (int k = 0; k < prob.n_spots; ++k) {
-      const double d2 = lin.r.segment<2>(2 * k).squaredNorm();
-      if (d2 > worst_d2) {
-        worst_d2 = d2;
-        worst = k;
-      }
+  }
+  if (removed && !IsUsable(status)) {
+    // Report the all-spot solution (for diagnosis), and the spots it used.
+    if (status != SolveStatus::kUnresolvedOutlier) {
+      summary.message = "the subset without the outlier did not converge";
+      status = SolveStatus::kUnresolvedOutlier;
     }
-    if (worst < 0) break;
-    summary.rejected_spot_indices.push_back(prob.spot_index[worst]);
-    prob.RemoveSpot(worst);
-    if (!Evaluate(prob, P, true, &lin)) {
-      summary.status = SolveStatus::kDiverged;
-      summary.message = "a beam misses its screen after a gate rejection";
-      return summary;
-    }
+    P = all_spots_estimate;
+    lin = all_spots_lin;
+    dec = all_spots_dec;
+    summary.rejected_spot_indices.clear();
+    const char* unused = "";
+    BuildProblem(geometry_, options_, obs, &prob, &unused);
+    summary.redundancy = lin.rows - dec.rank;
+    summary.test_statistic = 2.0 * lin.cost;
+    summary.tested = summary.redundancy > 0;
+    summary.test_threshold = summary.tested ? quantile_[summary.redundancy] : 0.0;
   }
   summary.status = status;
   *estimate = P;
@@ -565,7 +745,7 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
 bool CovarianceAt(const ModuleGeometry& geometry, const SolverOptions& options,
                   const Observation& obs, const Vector6& P, Matrix6* covariance,
                   Vector6* singular_values, int* rank) {
-  if (!AllFinite(P)) return false;
+  if (!P.allFinite()) return false;
   Problem prob;
   const char* message = "";
   if (BuildProblem(geometry, options, obs, &prob, &message) != SolveStatus::kConverged)

@@ -126,21 +126,19 @@ std::string Validate(const laser_spots_t& m) {
   c.Length(m.n_spots, m.spots, "spots");
   c.Length(m.n_distances, m.distances, "distances");
   c.Require(m.n_distances <= 1, "more than one distance reading");
+  // Only the encoding is checked here. The values (laser index, sigma, duplicates, range) are
+  // checked against the module's geometry by displacement::CheckObservation, the one spot
+  // validation, which civnav::convert::ToObservation, the solver and the EKF all apply.
   for (const auto& s : m.spots) {
     c.Finite(s.u_m, "spots.u_m");
     c.Finite(s.v_m, "spots.v_m");
     c.Finite(s.sigma_m, "spots.sigma_m");
     c.Require(s.screen == laser_spot_t::SCREEN_A || s.screen == laser_spot_t::SCREEN_B,
               "spot screen " + std::to_string(s.screen) + " is neither A (0) nor B (1)");
-    c.Require(s.laser >= 0, "negative laser index");
-    c.Require(s.sigma_m >= 0 && s.sigma_m <= 1.0,
-              "spots.sigma_m " + std::to_string(s.sigma_m) + " is outside [0, 1] m");
   }
   for (const auto& d : m.distances) {
     c.Finite(d.range_m, "distances.range_m");
     c.Finite(d.sigma_m, "distances.sigma_m");
-    c.Require(d.range_m > 0 && d.sigma_m >= 0 && d.sigma_m <= 10.0,
-              "impossible distance reading (range must be > 0, sigma in [0, 10] m)");
   }
   return c.reason();
 }

@@ -17,8 +17,9 @@ namespace civnav::convert {
 /// Which screens' spots to put in a message.
 enum class Screens { kBoth, kOnlyA, kOnlyB };
 
-/// The spots (and distance reading) of a message. A spot whose laser index does not exist in
-/// `geometry` makes this return false with *error naming it; sigma 0 becomes `default_sigma_m`.
+/// The spots (and distance reading) of a message; sigma 0 becomes `default_sigma_m`. The result is
+/// checked by displacement::CheckObservation (the one spot validation, which the solver and the
+/// EKF apply too): on failure this returns false with *error naming the problem and the spot.
 bool ToObservation(const laser_spots_t& msg, const displacement::ModuleGeometry& geometry,
                    double default_sigma_m, displacement::Observation* obs, std::string* error);
 

@@ -6,11 +6,14 @@
 //   [laser_b<i>]      the same for station B
 //   [distance_meter]  optional: enabled, origin_m, direction (on station A, aimed at screen B;
 //                     each reading carries its sigma, else [geometry] spot_sigma_m applies)
-//   [solver]          method, max_iterations, step_tolerance, rcond, z_prior_sigma_m, gate_chi2,
-//   start [pairing]         window_s [ekf]             enabled, process_noise_density (6),
-//   initial_sigma (6, optional) [chain]           mount_<k> = x y z theta phi psi (station k's
-//   frame to A_k), k = 1..modules-1 [reference]       utime: reference epoch of displacement.csv (0
-//   = the first complete epoch)
+//   [solver]          method, max_iterations, step_tolerance, rcond, z_prior_sigma_m,
+//                     gate_probability (the consistency test of solver.h and of the EKF's
+//                     innovations; 0 disables; the old gate_chi2 is an error naming its
+//                     replacement), start
+//   [pairing]         window_s, max_latency_s
+//   [ekf]             enabled, process_noise_density (6), initial_sigma (6, optional)
+//   [chain]           mount_<k> = x y z theta phi psi (station k's frame to A_k), k = 1..modules-1
+//   [reference]       utime: reference epoch of displacement.csv (0 = the first complete epoch)
 // Every problem (missing key, bad number, impossible geometry) throws civnav::ConfigError naming
 // the file, the section and the key.
 #pragma once

@@ -1,6 +1,7 @@
 // Single-frame estimation of a module's pose from its laser spots: the paper's Gauss-Newton
 // iteration P(k+1) = P(k) + J+ (M - M(P(k))), or Levenberg-Marquardt for far starts, with a
-// chi-square gate on the spots and an honest report of what the measurements determine.
+// statistical test of the frame's consistency, outliers located only where they can be, and an
+// honest report of what the measurements determine.
 //
 // Measurement vector (rows of the whitened system, in this order):
 //   1. spots on screen A (from B's lasers), in lasers_b config order, each (u, v);
@@ -10,22 +11,55 @@
 // Every row is whitened by its sigma (residual = (measured - predicted) / sigma). The order of
 // Observation::spots does not matter; SolveSummary::rejected_spot_indices index into it.
 //
-// Truncation rule. Singular values of the whitened Jacobian J below rcond * s_max are dropped
-// from the step (a truncated pseudo-inverse) and, in the covariance, clamped up to rcond * s_max,
-// so that undetermined directions get a huge but finite variance (never Inf or NaN). rank = the
-// number of singular values kept; a converged solve with rank < 6 reports kRankDeficient and still
+// Column scaling. Rank, step and covariance are computed on the column-scaled whitened Jacobian
+// Js = J D^-1, D = diag(|column j of J|) (a column that is zero gets D = 1): every parameter's
+// column has unit norm, so the truncation test compares like with like (metres beside radians
+// would not). The step and the covariance are mapped back with D^-1.
+//
+// Truncation rule. Singular values of Js below rcond * s_max are dropped from the step (a
+// truncated pseudo-inverse); the covariance gives each dropped direction the scaled variance
+// max(kUnknownVariance, 1 / (rcond s_max)^2), above that of every kept direction and above the
+// prior's (a scaled column has unit norm, so the prior alone gives a scaled variance of at most
+// 1 / (its share of the column's information), far below 1e12 for any real prior). rank = the
+// number of singular values kept; the step of every iteration and the covariance use the same
+// rank (a Cholesky step is taken only when a bound on the smallest eigenvalue of Js^T Js proves
+// that nothing is truncated). A converged solve with rank < 6 reports kRankDeficient and still
 // solves the directions the measurements determine (e.g. only screen B seen: x, y, psi and the
 // prior's z; theta, phi stay at the start).
-// How it is computed. A Gauss-Newton step is solved by Cholesky (LDL^T) of the 6x6 normal
-// equations while every pivot of the column-scaled normal matrix is >= 1e-10 (a scale-free test of
-// good conditioning); otherwise by the truncated SVD of J (Householder QR of [J r], then a Jacobi
-// SVD of R). At the solution, singular values and covariance come from the symmetric
-// eigendecomposition of J^T J when its eigenvalue ratio is >= max(1e-10, 100 rcond^2), where it is
-// accurate and rank = 6 by the rule; otherwise from the QR + SVD route, which resolves singular
-// values down to rcond * s_max.
-// Covariance = (J^T J)^-1 of the whitened system at the solution (with the clamping above),
-// ordered x y z theta phi psi. With parallel beams and no distance meter, z's variance is the
-// prior's and theta, phi are determined only given z (see kinematics.h).
+// How it is computed. A step is solved by Cholesky (LDL^T) of the 6x6 scaled normal equations
+// when every pivot is >= 1e-10 and 1 / trace((Js^T Js)^-1) >= 6 rcond^2 (which proves rank 6:
+// lambda_min >= 1/trace(inverse), lambda_max <= trace = 6); otherwise by the truncated SVD of Js
+// (Householder QR of [Js r], then a Jacobi SVD of R). At the solution, singular values and
+// covariance come from the symmetric eigendecomposition of Js^T Js when its eigenvalue ratio is
+// >= max(1e-10, 100 rcond^2), where it is accurate and rank = 6 by the rule; otherwise from the
+// QR + SVD route, which resolves singular values down to rcond * s_max.
+// Covariance = D^-1 (Js^T Js)^+ D^-1 of the whitened system at the solution (with the rule
+// above), ordered x y z theta phi psi. With parallel beams and no distance meter, z's variance is
+// the prior's and theta, phi are determined only given z (see kinematics.h).
+// SolveSummary::singular_values are those of Js (dimensionless).
+//
+// Consistency and outliers (gate_probability = p > 0; see docs/displacement.md).
+//  - Global test: at the converged solution, T = |r|^2 of the rows used against the chi-square
+//    quantile of p with redundancy = rows - rank degrees of freedom. A frame that passes is used as
+//    it is. A frame with redundancy 0 cannot be tested (SolveSummary::tested = false); it is used,
+//    and says so in its message.
+//  - A frame that fails has an outlier. Each spot i gets the standardised statistic
+//    w_i = r_i^T (I - Hat)_ii^+ r_i (Hat = Js Js^+, the 2x2 block of the spot's rows): the
+//    linearised drop of T when the spot is removed, with dof_i = the rank of the block
+//    (eigenvalues > kMinSpotRedundancy). A spot whose block is singular (dof_i = 0) has no
+//    redundancy: it cannot be tested and cannot be identified (counted in untestable_spots).
+//  - The outlier is located only when exactly one spot's removal leaves a subset that passes the
+//    global test with redundancy left (linearised: T - w_i <= quantile(p, redundancy - dof_i),
+//    redundancy - dof_i > 0), and no other spot's statistic is within kTieTolerance of its own.
+//    With 2+2 parallel lasers this never happens: a u error shows in one combination of all four
+//    spots, a v error in the difference of one screen's two spots, so the candidates are tied.
+//  - A located spot is removed and the subset solved again (from the current estimate); the
+//    subset is accepted only if it passes the global test itself, with redundancy > 0 (a subset
+//    with no redundancy cannot be checked, so it is never called consistent). Its status is
+//    kConverged or kRankDeficient, its message says it was solved without the listed spots
+//    (rejected_spot_indices). Otherwise (tied candidates, no single spot explains the failure, or
+//    the subset fails or has no redundancy) the status is kUnresolvedOutlier: the estimate is the
+//    all-spot solution, for diagnosis only.
 #pragma once
 
 #include <cmath>
@@ -61,11 +95,14 @@ struct SolverOptions {
   // column norms (a relative test, like Ceres' parameter_tolerance). The converged step is not
   // applied.
   double step_tolerance = 1e-12;
-  double rcond = 1e-9;              // truncation of small singular values (rule above)
-  double z_prior_sigma_m = 0.05;    // prior z = nominal_distance_m; <= 0 disables it (allowed only
-                                    // with a distance meter or non-parallel beams)
-  double default_sigma_m = 0.001;   // spot sigma when Spot::sigma_m <= 0
-  double gate_chi2 = 13.8155;       // per-spot (2 dof) chi-square gate, 99.9%; <= 0 disables
+  double rcond = 1e-9;             // truncation of small singular values (rule above)
+  double z_prior_sigma_m = 0.05;   // prior z = nominal_distance_m; <= 0 disables it (allowed only
+                                   // with a distance meter or non-parallel beams)
+  double default_sigma_m = 0.001;  // spot sigma when Spot::sigma_m <= 0
+  // Probability of the consistency test (rule above): a clean frame fails it with probability
+  // 1 - gate_probability. 0 disables testing (every converged frame is used as it is); otherwise
+  // it must be in (0, 1).
+  double gate_probability = 0.999;
   double lm_initial_lambda = 1e-3;  // LM damping, relative to the (unit) scaled diagonal
 
   // False with a message naming the option, its value and the violated constraint.
@@ -73,15 +110,40 @@ struct SolverOptions {
 };
 
 enum class SolveStatus {
-  kConverged,      // step below tolerance, rank 6
-  kRankDeficient,  // converged, but rank < 6: some directions are not determined
-  kMaxIterations,  // max_iterations reached; the estimate is the last iterate
-  kDiverged,       // a beam missed its screen or the cost became non-finite; estimate = start
-  kTooFewSpots,    // no spot and no range
-  kInvalidInput,   // NaN/Inf in the observation or start, unknown laser, duplicate spot, range
-                   // without a distance meter
+  kConverged,          // step below tolerance, rank 6, consistent (or untestable: see `tested`)
+  kRankDeficient,      // the same, but rank < 6: some directions are not determined
+  kMaxIterations,      // max_iterations reached; the estimate is the last iterate
+  kDiverged,           // a beam missed its screen or the cost became non-finite; estimate = start
+  kTooFewSpots,        // no spot and no range
+  kInvalidInput,       // see CheckObservation; or a non-finite start
+  kUnresolvedOutlier,  // converged, but the frame fails the consistency test and its outlier
+                       // cannot be located: do not use the estimate
+  kStuck,              // Levenberg-Marquardt at its damping limit: no step decreases the cost
+                       // although the step is not below tolerance
 };
 const char* ToString(SolveStatus status);
+
+// True for the two statuses whose estimate and covariance may be used (by the EKF, the chain,
+// the user): kConverged and kRankDeficient. Every other status means "do not use this estimate".
+constexpr bool IsUsable(SolveStatus status) {
+  return status == SolveStatus::kConverged || status == SolveStatus::kRankDeficient;
+}
+
+// The one validation of an observation against a module's geometry, shared by the solver, the
+// EKF and civnav::convert: nullptr when valid, else a static message. Invalid: more spots than
+// lasers; a spot with an unknown screen or a laser index out of range; a non-finite coordinate;
+// a spot sigma that is not ObservedSigmaValid; two spots of one laser on one screen (*spot_index
+// receives the later one's index, when not null); a range without a distance meter, a non-finite
+// or non-positive range, or a range sigma that is not ObservedSigmaValid.
+const char* CheckObservation(const ModuleGeometry& geometry, const Observation& obs,
+                             double default_sigma_m, int* spot_index = nullptr);
+
+// Smallest eigenvalue of a spot's 2x2 block of (I - Hat) for which that direction of the spot is
+// testable (rule above).
+constexpr double kMinSpotRedundancy = 1e-6;
+// Two candidate spots are tied when the smaller standardised statistic is at least
+// (1 - kTieTolerance) times the larger.
+constexpr double kTieTolerance = 0.05;
 
 // Variance (per parameter) reported when a solve could not evaluate the model at all.
 constexpr double kUnknownVariance = 1e12;
@@ -98,7 +160,13 @@ struct SolveSummary {
   Matrix6 covariance = Matrix6::Identity() * kUnknownVariance;  // x y z theta phi psi
   int spots_used = 0;
   int spots_rejected = 0;
-  std::vector<int> rejected_spot_indices;  // into Observation::spots
+  std::vector<int> rejected_spot_indices;  // into Observation::spots: removed as outliers
+  // The global consistency test of the rows used (rule above).
+  bool tested = false;          // false: gate disabled, not converged, or redundancy 0
+  int redundancy = 0;           // rows - rank of the rows used
+  double test_statistic = 0.0;  // |whitened residual|^2 of the rows used (= 2 final_cost)
+  double test_threshold = 0.0;  // ChiSquareQuantile(gate_probability, redundancy)
+  int untestable_spots = 0;     // spots with no redundancy, when an outlier was searched for
 
   std::string BriefReport() const;
 };
@@ -124,6 +192,7 @@ class Solver {
  private:
   ModuleGeometry geometry_;
   SolverOptions options_;
+  double quantile_[kMaxRows + 1] = {};  // ChiSquareQuantile(gate_probability, dof), dof >= 1
 };
 
 // Covariance of the whitened least-squares problem at pose P: (J^T J)^-1 with the truncation
