@@ -148,6 +148,9 @@ TEST(DisplacementEkf, GateRejectsAnOutlierSpot) {
   obs.spots[3].uv_m.y() += 0.05;
   const DisplacementEkf::UpdateSummary u = ekf.Update(obs, 100000);
   EXPECT_TRUE(u.accepted);
+  EXPECT_EQ(u.status, DisplacementEkf::UpdateStatus::kUpdatedWithoutOutlier);
+  ASSERT_EQ(u.rejected_spot_indices.size(), 1u);
+  EXPECT_EQ(u.rejected_spot_indices[0], 3);
   EXPECT_EQ(u.spots_rejected, 1);
   EXPECT_EQ(u.spots_used, 3);
   EXPECT_EQ(u.dof, 6);
@@ -170,6 +173,12 @@ TEST(EkfOptions, ValidationMessages) {
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_NE(error.find("initial_sigma"), std::string::npos) << error;
   EXPECT_THROW(DisplacementEkf(ModuleGeometry::Paper(), o), std::invalid_argument);
+  o = EkfOptions{};
+  o.gate_probability = 1.0;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("gate_probability"), std::string::npos) << error;
+  o.gate_probability = 0.0;  // disables the test
+  EXPECT_TRUE(o.IsValid(&error)) << error;
 }
 
 }  // namespace

@@ -79,18 +79,73 @@ TEST(Kinematics, TransformRoundTrip) {
   }
 }
 
+// R = Rx(theta) Ry(phi) Rz(psi), checked against matrices worked out by hand (not recomputed the
+// way the code does it): at right angles each entry is 0 or +-1.
 TEST(Kinematics, TransformIsTxyzRxRyRz) {
   Vector6 p;
-  p << 1, 2, 3, 0.1, 0.2, 0.3;
-  const Eigen::Isometry3d T = toTransform(p);
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()) *
-                             Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()))
-                                .toRotationMatrix();
-  EXPECT_TRUE(T.linear().isApprox(R, 1e-15));
-  EXPECT_TRUE(T.translation().isApprox(Eigen::Vector3d(1, 2, 3)));
-  // p_A = R p_B + t: B's origin is at t in A.
-  EXPECT_TRUE((T * Eigen::Vector3d::Zero()).isApprox(Eigen::Vector3d(1, 2, 3)));
+  p << 1, 2, 3, M_PI / 2, 0, M_PI / 2;
+  Eigen::Isometry3d T = toTransform(p);
+  // Rx(90) Rz(90): Rz takes x to y, Rx takes y to z, so R e_x = e_z; R e_y = -e_x; R e_z = -e_y.
+  Eigen::Matrix3d R;
+  R << 0, -1, 0,  //
+      0, 0, -1,   //
+      1, 0, 0;
+  EXPECT_LT((T.linear() - R).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(T.translation(), Eigen::Vector3d(1, 2, 3));
+  // p_A = R p_B + t: B's x axis tip (1, 0, 0) lands at t + e_z in A.
+  EXPECT_LT((T * Eigen::Vector3d(1, 0, 0) - Eigen::Vector3d(1, 2, 4)).norm(), 1e-15);
+  // Ry(90) alone: x to -z, z to x.
+  p << 0, 0, 0, 0, M_PI / 2, 0;
+  R << 0, 0, 1,  //
+      0, 1, 0,   //
+      -1, 0, 0;
+  EXPECT_LT((toTransform(p).linear() - R).cwiseAbs().maxCoeff(), 1e-15);
+  // Rx(90) Ry(90): Ry takes z to x (Rx keeps it), x to -z then Rx takes -z to y, y to z.
+  p << 0, 0, 0, M_PI / 2, M_PI / 2, 0;
+  R << 0, 0, 1,  //
+      1, 0, 0,   //
+      0, 1, 0;
+  EXPECT_LT((toTransform(p).linear() - R).cwiseAbs().maxCoeff(), 1e-15);
+  // The other order, Ry(90) Rx(90), would take e_x to Ry e_x = -e_z, not to e_y.
+  EXPECT_GT((toTransform(p).linear().col(0) - Eigen::Vector3d(0, 0, -1)).norm(), 1.0);
+}
+
+// Spots and Jacobian at a pose worked out by hand. At P0 = (x, y, z, 0, 0, 0) with the paper's
+// beams (along z), a B laser at (0, Y) hits screen A at (x, y + Y) and an A laser at (0, Y) hits
+// screen B at (-x, Y - y). To first order in the angles (small-angle R = I + [w]x):
+//   screen A: u = x - Y psi - z phi,  v = y + Y + z theta;
+//   screen B: u = -x + (Y - y) psi,   v = Y - y + x psi;
+// so d(u, v)/dP on screen A = [1 0 0 0 -z -Y; 0 1 0 z 0 0], on screen B = [-1 0 0 0 0 Y-y;
+// 0 -1 0 0 0 x]; no spot depends on z at zero angles.
+TEST(Kinematics, SpotsAndJacobianAtAPoseWorkedOutByHand) {
+  const ModuleGeometry g = ModuleGeometry::Paper();
+  const double x = 0.1, y = 0.2, z = 100;
+  const Vector6 P = (Vector6() << x, y, z, 0, 0, 0).finished();
+  const double Ys[2] = {1.0, 0.9};
+  for (int l = 0; l < 2; ++l) {
+    const double Y = Ys[l];
+    Eigen::Vector2d uv;
+    Eigen::Matrix<double, 2, 6> J;
+    ASSERT_TRUE(PredictSpot(g, P, Screen::kA, l, &uv, &J));
+    EXPECT_LT((uv - Eigen::Vector2d(x, y + Y)).norm(), 1e-12) << l;
+    Eigen::Matrix<double, 2, 6> hand;
+    hand << 1, 0, 0, 0, -z, -Y,  //
+        0, 1, 0, z, 0, 0;
+    EXPECT_LT((J - hand).cwiseAbs().maxCoeff(), 1e-9) << "screen A, laser " << l << "\n" << J;
+    ASSERT_TRUE(PredictSpot(g, P, Screen::kB, l, &uv, &J));
+    EXPECT_LT((uv - Eigen::Vector2d(-x, Y - y)).norm(), 1e-12) << l;
+    hand << -1, 0, 0, 0, 0, Y - y,  //
+        0, -1, 0, 0, 0, x;
+    EXPECT_LT((J - hand).cwiseAbs().maxCoeff(), 1e-9) << "screen B, laser " << l << "\n" << J;
+  }
+  // A quarter turn in psi at (0, 0, 100): B's laser (0, 1) is carried to (-1, 0) on screen A;
+  // A's laser (0, 1) is seen from B, turned back, at (1, 0).
+  const Vector6 Q = (Vector6() << 0, 0, 100, 0, 0, M_PI / 2).finished();
+  Eigen::Vector2d uv;
+  ASSERT_TRUE(PredictSpot(g, Q, Screen::kA, 0, &uv, nullptr));
+  EXPECT_LT((uv - Eigen::Vector2d(-1, 0)).norm(), 1e-12);
+  ASSERT_TRUE(PredictSpot(g, Q, Screen::kB, 0, &uv, nullptr));
+  EXPECT_LT((uv - Eigen::Vector2d(1, 0)).norm(), 1e-12);
 }
 
 TEST(Kinematics, ScreenBSpotsDoNotDependOnZForParallelBeams) {

@@ -272,18 +272,33 @@ TEST(Solver, GateDisabledKeepsEverySpot) {
   EXPECT_GT(s.residual_rms, 0.005);
 }
 
-TEST(Solver, SpotOrderDoesNotMatter) {
-  const ModuleGeometry g = ModuleGeometry::Paper();
+// Observation::spots may come in any order: rejected_spot_indices index into the caller's order
+// (3+3 lasers, so the outlier is locatable), and the solution does not depend on it.
+TEST(Solver, RejectedIndicesReferToTheCallersSpotOrder) {
+  ModuleGeometry g = ModuleGeometry::Paper();
+  g.lasers_a.push_back(Laser{{0.3, 0.8, 0}, {0, 0, 1}});
+  g.lasers_b.push_back(Laser{{-0.3, 0.8, 0}, {0, 0, -1}});
   const Solver solver(g, SolverOptions{});
   std::mt19937 rng(77);
-  Observation obs = PredictAll(g, PaperTruth(), 0.001);
-  testing::AddUniformNoise(0.001, &rng, &obs);
-  Observation shuffled = obs;
-  std::reverse(shuffled.spots.begin(), shuffled.spots.end());
-  Vector6 a, b;
-  solver.Solve(obs, PaperStart(), &a);
-  solver.Solve(shuffled, PaperStart(), &b);
-  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-12);
+  Observation obs = PredictAll(g, PaperTruth(), testing::kSigma);
+  testing::AddUniformNoise(testing::kA, &rng, &obs);
+  obs.spots[4].uv_m.x() += 0.03;  // screen B, laser 1
+  Vector6 first;
+  solver.Solve(obs, PaperStart(), &first);
+  std::vector<int> order = {0, 1, 2, 3, 4, 5};
+  for (int trial = 0; trial < 6; ++trial) {
+    std::shuffle(order.begin(), order.end(), rng);
+    Observation shuffled;
+    for (int i : order) shuffled.spots.push_back(obs.spots[i]);
+    Vector6 est;
+    const SolveSummary s = solver.Solve(shuffled, PaperStart(), &est);
+    ASSERT_EQ(s.status, SolveStatus::kConverged) << s.BriefReport();
+    ASSERT_EQ(s.rejected_spot_indices.size(), 1u);
+    const Spot& rejected = shuffled.spots[s.rejected_spot_indices[0]];
+    EXPECT_EQ(rejected.screen, Screen::kB);
+    EXPECT_EQ(rejected.laser, 1);
+    EXPECT_LT((est - first).cwiseAbs().maxCoeff(), 1e-12);
+  }
 }
 
 TEST(Solver, NanInputIsInvalidAndNeverProducesNan) {

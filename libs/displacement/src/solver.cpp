@@ -17,7 +17,6 @@ constexpr int kMaxSpots = 2 * kMaxLasersPerStation;
 // Smallest pivot of the column-scaled normal matrix (unit diagonal) for which a Gauss-Newton step
 // is taken by Cholesky; below it the step comes from the truncated SVD.
 constexpr double kMinScaledPivot = 1e-10;
-constexpr double kMaxLambda = 1e16;
 
 // The rows of one solve, in the documented order.
 struct Problem {
@@ -429,7 +428,7 @@ SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
       lambda = std::max(lambda * 0.1, 1e-15);
     } else {
       lambda *= 10.0;
-      if (lambda > kMaxLambda) {
+      if (lambda > o.lm_max_lambda) {
         if (!decomposed) Decompose(*lin, o.rcond, dec);
         *message = "LM at its damping limit: no step decreases the cost";
         return SolveStatus::kStuck;
@@ -530,6 +529,9 @@ bool SolverOptions::IsValid(std::string* error) const {
       << ", must be in (0, 1) (or 0, which disables the consistency test)";
   } else if (!std::isfinite(lm_initial_lambda) || lm_initial_lambda <= 0.0) {
     m << "SolverOptions::lm_initial_lambda = " << lm_initial_lambda << ", must be finite and > 0";
+  } else if (!std::isfinite(lm_max_lambda) || !(lm_max_lambda > lm_initial_lambda)) {
+    m << "SolverOptions::lm_max_lambda = " << lm_max_lambda
+      << ", must be finite and > lm_initial_lambda (" << lm_initial_lambda << ")";
   } else {
     return true;
   }

@@ -104,6 +104,9 @@ struct SolverOptions {
   // it must be in (0, 1).
   double gate_probability = 0.999;
   double lm_initial_lambda = 1e-3;  // LM damping, relative to the (unit) scaled diagonal
+  // LM's damping limit: when lambda would exceed it (no step decreases the cost), the solve stops
+  // with kStuck. Must be > lm_initial_lambda.
+  double lm_max_lambda = 1e16;
 
   // False with a message naming the option, its value and the violated constraint.
   bool IsValid(std::string* error) const;
