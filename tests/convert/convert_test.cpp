@@ -67,6 +67,61 @@ TEST(Convert, SpotsRoundTripAndBadLaserIndex) {
   EXPECT_FALSE(ToObservation(range, g, 0.002, &back, &error));  // no distance meter configured
 }
 
+// ToObservation applies displacement::CheckObservation, the solver's and the EKF's own rules:
+// what it accepts, the solver takes; what it refuses, the solver refuses with the same message.
+TEST(Convert, ToObservationUsesTheOneSpotValidation) {
+  const auto g = displacement::ModuleGeometry::Paper();
+  Vector6 p;
+  p << 0.1, 1.02, 100, 0.001, 0.002, 0.003;
+  const laser_spots_t msg =
+      ToSpotsMessage(5, "s", 0, displacement::PredictAll(g, p, 0.001), Screens::kBoth);
+  const displacement::Solver solver(g, displacement::SolverOptions{});
+  struct Case {
+    void (*spoil)(laser_spots_t*);
+    const char* problem;
+  };
+  const Case cases[] = {
+      {[](laser_spots_t* m) { m->spots[2].sigma_m = -1e-3; }, "sigma out of range"},
+      {[](laser_spots_t* m) { m->spots[2].sigma_m = 1e300; }, "sigma out of range"},
+      {[](laser_spots_t* m) { m->spots[1] = m->spots[0]; }, "two spots of the same laser"},
+      {[](laser_spots_t* m) { m->spots[0].laser = -1; }, "laser index out of range"},
+  };
+  for (const Case& c : cases) {
+    laser_spots_t bad = msg;
+    c.spoil(&bad);
+    displacement::Observation obs;
+    std::string error;
+    EXPECT_FALSE(ToObservation(bad, g, 0.002, &obs, &error)) << c.problem;
+    EXPECT_NE(error.find(c.problem), std::string::npos) << error;
+    EXPECT_TRUE(obs.spots.empty());
+    // The same spots handed to the solver directly fail the same rule.
+    displacement::Observation direct;
+    for (const auto& s : bad.spots)
+      direct.spots.push_back(
+          {s.screen == laser_spot_t::SCREEN_A ? displacement::Screen::kA : displacement::Screen::kB,
+           s.laser,
+           {s.u_m, s.v_m},
+           s.sigma_m});
+    Vector6 est;
+    const auto sum = solver.Solve(direct, p, &est);
+    EXPECT_EQ(sum.status, displacement::SolveStatus::kInvalidInput) << c.problem;
+    EXPECT_NE(std::string(sum.message).find(c.problem), std::string::npos) << sum.message;
+  }
+}
+
+TEST(Convert, EveryStatusHasItsOwnCode) {
+  using S = displacement::SolveStatus;
+  EXPECT_EQ(ToStatusCode(S::kConverged), +displacement_t::STATUS_CONVERGED);
+  EXPECT_EQ(ToStatusCode(S::kRankDeficient), +displacement_t::STATUS_RANK_DEFICIENT);
+  EXPECT_EQ(ToStatusCode(S::kUnresolvedOutlier), +displacement_t::STATUS_UNRESOLVED_OUTLIER);
+  EXPECT_EQ(ToStatusCode(S::kStuck), +displacement_t::STATUS_STUCK);
+  const S all[] = {S::kConverged,   S::kRankDeficient, S::kMaxIterations,     S::kDiverged,
+                   S::kTooFewSpots, S::kInvalidInput,  S::kUnresolvedOutlier, S::kStuck};
+  for (S a : all)
+    for (S b : all)
+      if (a != b) EXPECT_NE(ToStatusCode(a), ToStatusCode(b)) << ToString(a) << " " << ToString(b);
+}
+
 TEST(Convert, ImageViewOfEveryFormat) {
   image_t img = ToImageMessage(1, "cam", 0, 4, 2, std::vector<uint8_t>(8, 7));
   auto v = ToImageView(img);

@@ -81,6 +81,34 @@ TEST(ConfigIo, ImpossibleGeometryNamesSectionAndKey) {
             std::string::npos);
 }
 
+// The consistency test is a probability, the same for the solver and the EKF; the old chi-square
+// threshold key is an error that names its replacement.
+TEST(ConfigIo, GateIsAProbability) {
+  const std::string t = PaperText();
+  {
+    const Config c = Config::FromString(t, "paper.ini");
+    const EstimatorSettings s = LoadEstimatorSettings(c);
+    EXPECT_DOUBLE_EQ(s.solver.gate_probability, 0.999);
+    EXPECT_DOUBLE_EQ(s.ekf.gate_probability, 0.999);
+  }
+  {
+    const Config c =
+        Config::FromString(Replace(t, "gate_probability = 0.999", "gate_probability = 0"), "t.ini");
+    const EstimatorSettings s = LoadEstimatorSettings(c);
+    EXPECT_DOUBLE_EQ(s.solver.gate_probability, 0.0);  // disabled
+    EXPECT_DOUBLE_EQ(s.ekf.gate_probability, 0.0);
+  }
+  EXPECT_NE(ErrorOf(Replace(t, "gate_probability = 0.999", "gate_probability = 1"))
+                .find("t.ini: [solver] gate_probability:"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(t, "gate_probability = 0.999", "gate_probability = -0.5"))
+                .find("t.ini: [solver] gate_probability:"),
+            std::string::npos);
+  const std::string old = ErrorOf(Replace(t, "gate_probability = 0.999", "gate_chi2 = 13.8155"));
+  EXPECT_NE(old.find("t.ini: [solver] gate_chi2: replaced by gate_probability"), std::string::npos)
+      << old;
+}
+
 TEST(ConfigIo, DistanceMeterAndMountsAreRead) {
   std::string t = Replace(PaperText(), "modules = 1 ", "modules = 3 ");
   t += "\n[distance_meter]\norigin_m = 0 0 0\ndirection = 0 0 2\n"
