@@ -6,6 +6,7 @@
 //   build/bench/displacement/civnav_outlier_montecarlo [clean_frames outlier_frames seed]
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 #include "outlier_montecarlo.h"
 
@@ -15,8 +16,11 @@ namespace {
 
 void Row(const char* who, mc::Layout layout, const char* kind, const mc::Counts& c) {
   const double n = c.frames;
-  std::printf("| %s | %s | %s | %d | %.4f%% | %.2f%% | %.2f%% | %.2f%% | %.2f%% | %d | %d | %s |\n",
-              who, mc::Name(layout), kind, c.frames, 100.0 * c.flagged / n, 100.0 * c.usable / n,
+  const bool clean = std::string(kind).find("clean") != std::string::npos;
+  const std::string flagged =
+      clean ? std::to_string(100.0 * c.flagged / n).substr(0, 6) + "%" : "-";
+  std::printf("| %s | %s | %s | %d | %s | %.2f%% | %.2f%% | %.2f%% | %.2f%% | %d | %d | %s |\n",
+              who, mc::Name(layout), kind, c.frames, flagged.c_str(), 100.0 * c.usable / n,
               100.0 * c.resolved / n, 100.0 * c.unresolved / n, 100.0 * c.other / n, c.missed,
               c.wrong_spot,
               c.usable ? (std::to_string(c.bad) + "/" + std::to_string(c.usable) + " = " +
@@ -44,6 +48,13 @@ int main(int argc, char** argv) {
     Row("solver", layout, "one outlier", mc::RunSolver(layout, true, outlier, seed + 1));
     Row("EKF", layout, "clean", mc::RunEkf(layout, false, clean / 4, seed + 2));
     Row("EKF", layout, "one outlier", mc::RunEkf(layout, true, outlier, seed + 3));
+  }
+  // Below the targets' range: outliers of 2..10 mm, partly hidden in the noise.
+  for (mc::Layout layout : {mc::Layout::kPaper, mc::Layout::kThreePerStation}) {
+    Row("solver", layout, "one outlier, 2-10 mm",
+        mc::RunSolver(layout, true, outlier, seed + 6, mc::Noise::kUniform, 0.002, 0.010));
+    Row("EKF", layout, "one outlier, 2-10 mm",
+        mc::RunEkf(layout, true, outlier, seed + 7, mc::Noise::kUniform, 0.002, 0.010));
   }
   // The test's size: with Gaussian noise of the same sigma a clean frame is flagged with
   // probability 1 - gate_probability (uniform noise has lighter tails, hence fewer alarms).

@@ -84,10 +84,11 @@ class Generator {
   Generator(const ModuleGeometry& g, unsigned seed, Noise noise = Noise::kUniform)
       : g_(g), rng_(seed), noise_(noise) {}
 
-  Frame Make(bool outlier) {
+  // An outlier frame moves one coordinate by a size uniform in [lo, hi] metres.
+  Frame Make(bool outlier, double lo = 0.010, double hi = 0.050) {
     std::uniform_real_distribution<double> dt(-0.05, 0.05), da(-0.002, 0.002);
     std::uniform_real_distribution<double> noise(-kNoiseHalfWidth, kNoiseHalfWidth);
-    std::uniform_real_distribution<double> size(0.010, 0.050);
+    std::uniform_real_distribution<double> size(lo, hi);
     Frame f;
     f.truth << 0.1 + dt(rng_), 1.02 + dt(rng_), g_.nominal_distance_m, 0.001 + da(rng_),
         0.002 + da(rng_), 0.003 + da(rng_);
@@ -137,7 +138,7 @@ inline void Classify(const Frame& f, bool usable, bool unresolved, const std::ve
 
 // Single-frame solves from the paper's start.
 inline Counts RunSolver(Layout layout, bool outliers, int frames, unsigned seed,
-                        Noise noise = Noise::kUniform) {
+                        Noise noise = Noise::kUniform, double lo = 0.010, double hi = 0.050) {
   const ModuleGeometry g = MakeGeometry(layout);
   const Solver solver(g, SolverOptions{});
   Generator gen(g, seed, noise);
@@ -146,7 +147,7 @@ inline Counts RunSolver(Layout layout, bool outliers, int frames, unsigned seed,
   start << 0, 0, g.nominal_distance_m, 0, 0, 0;
   Counts c;
   for (int i = 0; i < frames; ++i) {
-    const Frame f = gen.Make(outliers);
+    const Frame f = gen.Make(outliers, lo, hi);
     Vector6 est;
     const SolveSummary s = solver.Solve(f.obs, start, &est);
     Classify(f, IsUsable(s.status), s.status == SolveStatus::kUnresolvedOutlier,
@@ -159,14 +160,14 @@ inline Counts RunSolver(Layout layout, bool outliers, int frames, unsigned seed,
 // truth + e, e ~ N(0, P0), P0 = the covariance of a clean frame's solve at the truth (rcond rule),
 // and takes the frame at dt = 0.
 inline Counts RunEkf(Layout layout, bool outliers, int frames, unsigned seed,
-                     Noise noise = Noise::kUniform) {
+                     Noise noise = Noise::kUniform, double lo = 0.010, double hi = 0.050) {
   const ModuleGeometry g = MakeGeometry(layout);
   Generator gen(g, seed, noise);
   const double bound = ChiSquareQuantile(0.999, 5);
   std::normal_distribution<double> n01(0.0, 1.0);
   Counts c;
   for (int i = 0; i < frames; ++i) {
-    const Frame f = gen.Make(outliers);
+    const Frame f = gen.Make(outliers, lo, hi);
     Matrix6 P0;
     CovarianceAt(g, SolverOptions{}, PredictAll(g, f.truth, NoiseSigma()), f.truth, &P0, nullptr,
                  nullptr);

@@ -234,6 +234,7 @@ TEST(Truncation, TruncatedDirectionsKeepAtLeastThePriorAndGetNoStep) {
     const SolveSummary s = Solver(g, o).Solve(obs, start, &est);
     ASSERT_TRUE(s.covariance.allFinite());
     const double sigma_z = std::sqrt(s.covariance(kZ, kZ));
+    std::printf("rcond %g: rank %d, sigma_z %.4g m\n", rcond, s.rank, sigma_z);
     if (s.rank == 6) {
       EXPECT_LE(sigma_z, o.z_prior_sigma_m) << rcond;
       continue;
