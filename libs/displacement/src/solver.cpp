@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -131,6 +132,59 @@ inline Vector6 ColumnScale(const Matrix6& H) {
   return d;
 }
 
+// LDL^T (no pivoting) of a 6x6 symmetric matrix with unit diagonal (scaled normal equations).
+// False when a pivot is below kMinScaledPivot (near-singular).
+struct Ldlt {
+  double L[6][6];
+  double d[6];
+
+  bool Factor(const Matrix6& A) {
+    for (int j = 0; j < 6; ++j) {
+      double dj = A(j, j);
+      for (int k = 0; k < j; ++k) dj -= L[j][k] * L[j][k] * d[k];
+      if (!(dj >= kMinScaledPivot * A(j, j)) || !(dj > 0.0)) return false;
+      d[j] = dj;
+      for (int i = j + 1; i < 6; ++i) {
+        double v = A(i, j);
+        for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k] * d[k];
+        L[i][j] = v / dj;
+      }
+    }
+    return true;
+  }
+
+  void Solve(const Vector6& b, Vector6* x) const {
+    double y[6];
+    for (int i = 0; i < 6; ++i) {
+      double v = b[i];
+      for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
+      y[i] = v;
+    }
+    for (int i = 5; i >= 0; --i) {
+      double v = y[i] / d[i];
+      for (int k = i + 1; k < 6; ++k) v -= L[k][i] * (*x)[k];
+      (*x)[i] = v;
+    }
+  }
+
+  // trace(A^-1) = sum_i |row i of L^-1|^2 / d_i, since A^-1 = L^-T D^-1 L^-1.
+  double TraceOfInverse() const {
+    double M[6][6] = {};  // L^-1, unit lower triangular
+    for (int i = 0; i < 6; ++i) {
+      M[i][i] = 1.0;
+      for (int j = 0; j < i; ++j) {
+        double v = 0.0;
+        for (int k = j; k < i; ++k) v -= L[i][k] * M[k][j];
+        M[i][j] = v;
+      }
+    }
+    double t = 0.0;
+    for (int j = 0; j < 6; ++j)
+      for (int i = j; i < 6; ++i) t += M[i][j] * M[i][j] / d[i];
+    return t;
+  }
+};
+
 // Largest scaled variance given to a truncated direction (keeps the covariance finite).
 constexpr double kMaxTruncatedVariance = 1e30;
 
@@ -147,14 +201,26 @@ struct Decomposition {
   Matrix6 U = Matrix6::Identity();
   Matrix6 V = Matrix6::Identity();
   Vector6 qtr = Vector6::Zero();  // (Q^T r)[0:6], QR route
-  Vector6 gs = Vector6::Zero();   // Js^T r, eigen route
+  Vector6 gs = Vector6::Zero();   // Js^T r, eigen and Cholesky routes
   bool from_normal_equations = false;
+  bool from_cholesky = false;  // rank 6 proven: Hs_inv = (Js^T Js)^-1 by LDL^T
+  Matrix6 Hs = Matrix6::Zero();
+  Matrix6 Hs_inv = Matrix6::Zero();
   double threshold = 0.0;  // rcond * s_max
   int rank = 0;
 
   // Truncated (and, with lambda > 0, Levenberg-Marquardt damped) pseudo-inverse step, unscaled:
   // D^-1 sum over kept k of v_k s_k (u_k^T r) / (s_k^2 + lambda).
   Vector6 Step(double lambda) const {
+    if (from_cholesky) {
+      Matrix6 A = Hs;
+      A.diagonal().array() += lambda;
+      Ldlt f;
+      if (!f.Factor(A)) return Vector6::Constant(NAN);
+      Vector6 x;
+      f.Solve(gs, &x);
+      return x.cwiseQuotient(D);
+    }
     Vector6 c;
     if (from_normal_equations) {
       c = V.transpose() * gs;
@@ -168,14 +234,26 @@ struct Decomposition {
 
   // D^-1 (Js^T Js)^+ D^-1 with the truncated directions' variance of the rule in solver.h.
   Matrix6 Covariance() const {
+    const Vector6 Dinv = D.cwiseInverse();
+    if (from_cholesky) {
+      const Matrix6 C = Dinv.asDiagonal() * Hs_inv * Dinv.asDiagonal();
+      return 0.5 * (C + C.transpose());
+    }
     if (!(s[0] > 0.0) || !(threshold > 0.0)) return Matrix6::Identity() * kUnknownVariance;
     const double truncated =
         std::min(std::max(kUnknownVariance, 1.0 / (threshold * threshold)), kMaxTruncatedVariance);
     Vector6 w;
     for (int i = 0; i < 6; ++i) w[i] = i < rank ? 1.0 / (s[i] * s[i]) : truncated;
-    const Vector6 Dinv = D.cwiseInverse();
     Matrix6 C = Dinv.asDiagonal() * (V * w.asDiagonal() * V.transpose()) * Dinv.asDiagonal();
     return 0.5 * (C + C.transpose());
+  }
+
+  // (Js^T Js)^+ over the kept directions (scaled): V_kept S_kept^-2 V_kept^T.
+  Matrix6 KeptInverse() const {
+    if (from_cholesky) return Hs_inv;
+    Vector6 w;
+    for (int i = 0; i < 6; ++i) w[i] = i < rank ? 1.0 / (s[i] * s[i]) : 0.0;
+    return V * w.asDiagonal() * V.transpose();
   }
 };
 
@@ -185,8 +263,30 @@ constexpr double kEigenTrust = 1e-10;
 void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
   d->D = ColumnScale(lin.H);
   const Vector6 Dinv = d->D.cwiseInverse();
+  d->from_cholesky = false;
   {
-    const Matrix6 Hs = Dinv.asDiagonal() * lin.H * Dinv.asDiagonal();
+    const Matrix6 Hs = lin.H.cwiseProduct(Dinv * Dinv.transpose());
+    // Rank 6 proven (lambda_min >= 1 / trace(Hs^-1), lambda_max <= 6) with every eigenvalue far
+    // above the accuracy of a symmetric eigensolver: the inverse by LDL^T, the singular values
+    // from the eigenvalues alone.
+    Ldlt f;
+    if (f.Factor(Hs) && 1.0 / f.TraceOfInverse() >= 6.0 * std::max(kEigenTrust, rcond * rcond)) {
+      for (int j = 0; j < 6; ++j) {
+        Vector6 x;
+        f.Solve(Vector6::Unit(j), &x);
+        d->Hs_inv.col(j) = x;
+      }
+      const Vector6 lambda =
+          Eigen::SelfAdjointEigenSolver<Matrix6>(Hs, Eigen::EigenvaluesOnly).eigenvalues();
+      for (int i = 0; i < 6; ++i) d->s[i] = std::sqrt(std::max(lambda[5 - i], 0.0));
+      d->Hs = Hs;
+      d->gs = lin.g.cwiseProduct(Dinv);
+      d->from_cholesky = true;
+      d->from_normal_equations = false;
+      d->threshold = rcond * d->s[0];
+      d->rank = 6;
+      return;
+    }
     Eigen::SelfAdjointEigenSolver<Matrix6> es(Hs);  // ascending eigenvalues
     const Vector6& lambda = es.eigenvalues();
     const double lmax = lambda[5], lmin = lambda[0];
@@ -249,59 +349,6 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
     if (d->s[i] > 0.0 && d->s[i] >= d->threshold) ++d->rank;
 }
 
-// LDL^T (no pivoting) of a 6x6 symmetric matrix with unit diagonal (scaled normal equations).
-// False when a pivot is below kMinScaledPivot (near-singular).
-struct Ldlt {
-  double L[6][6];
-  double d[6];
-
-  bool Factor(const Matrix6& A) {
-    for (int j = 0; j < 6; ++j) {
-      double dj = A(j, j);
-      for (int k = 0; k < j; ++k) dj -= L[j][k] * L[j][k] * d[k];
-      if (!(dj >= kMinScaledPivot * A(j, j)) || !(dj > 0.0)) return false;
-      d[j] = dj;
-      for (int i = j + 1; i < 6; ++i) {
-        double v = A(i, j);
-        for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k] * d[k];
-        L[i][j] = v / dj;
-      }
-    }
-    return true;
-  }
-
-  void Solve(const Vector6& b, Vector6* x) const {
-    double y[6];
-    for (int i = 0; i < 6; ++i) {
-      double v = b[i];
-      for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
-      y[i] = v;
-    }
-    for (int i = 5; i >= 0; --i) {
-      double v = y[i] / d[i];
-      for (int k = i + 1; k < 6; ++k) v -= L[k][i] * (*x)[k];
-      (*x)[i] = v;
-    }
-  }
-
-  // trace(A^-1) = sum_i |row i of L^-1|^2 / d_i, since A^-1 = L^-T D^-1 L^-1.
-  double TraceOfInverse() const {
-    double M[6][6] = {};  // L^-1, unit lower triangular
-    for (int i = 0; i < 6; ++i) {
-      M[i][i] = 1.0;
-      for (int j = 0; j < i; ++j) {
-        double v = 0.0;
-        for (int k = j; k < i; ++k) v -= L[i][k] * M[k][j];
-        M[i][j] = v;
-      }
-    }
-    double t = 0.0;
-    for (int j = 0; j < 6; ++j)
-      for (int i = j; i < 6; ++i) t += M[i][j] * M[i][j] / d[i];
-    return t;
-  }
-};
-
 // Builds the rows of a solve from an observation. Returns kConverged when fine, else the error.
 SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const Observation& obs,
                          Problem* p, const char** message) {
@@ -356,7 +403,7 @@ Vector6 ComputeStep(const Linearization& lin, double rcond, double lambda, Decom
   if (!*decomposed) {
     const Vector6 D = ColumnScale(lin.H);
     const Vector6 Dinv = D.cwiseInverse();
-    const Matrix6 Hs = Dinv.asDiagonal() * lin.H * Dinv.asDiagonal();
+    const Matrix6 Hs = lin.H.cwiseProduct(Dinv * Dinv.transpose());
     const Vector6 gs = lin.g.cwiseProduct(Dinv);
     Ldlt f;
     // lambda_min(Hs) >= 1 / trace(Hs^-1) and lambda_max(Hs) <= trace(Hs) <= 6 (unit diagonal):
@@ -456,13 +503,10 @@ SolveStatus Iterate(const Problem& prob, const SolverOptions& o, Vector6* P, Lin
 void SpotStatistics(const Problem& prob, const Linearization& lin, const Decomposition& dec,
                     double* w, int* dof) {
   const Vector6 Dinv = dec.D.cwiseInverse();
+  const Matrix6 K = dec.KeptInverse();  // Hat = Js K Js^T
   for (int k = 0; k < prob.n_spots; ++k) {
-    // Rows of U_kept = Js V S^-1 for this spot.
     const Eigen::Matrix<double, 2, 6> Js = lin.J.block<2, 6>(2 * k, 0) * Dinv.asDiagonal();
-    Eigen::Matrix<double, 2, 6> Uk = Js * dec.V;
-    for (int i = 0; i < 6; ++i)
-      Uk.col(i) = i < dec.rank ? Eigen::Vector2d(Uk.col(i) / dec.s[i]) : Eigen::Vector2d::Zero();
-    const Eigen::Matrix2d B = Eigen::Matrix2d::Identity() - Uk * Uk.transpose();
+    const Eigen::Matrix2d B = Eigen::Matrix2d::Identity() - Js * K * Js.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(0.5 * (B + B.transpose()));
     const Eigen::Vector2d rk = lin.r.segment<2>(2 * k);
     w[k] = 0.0;
@@ -738,6 +782,7 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
   summary.residual_rms = prob.n_spots > 0 ? std::sqrt(ss / (2.0 * prob.n_spots)) : 0.0;
   summary.singular_values = dec.s;
   summary.rank = dec.rank;
+  if (!summary.tested) summary.redundancy = std::max(0, lin.rows - dec.rank);
   summary.covariance = dec.Covariance();
   summary.spots_used = prob.n_spots;
   summary.spots_rejected = static_cast<int>(summary.rejected_spot_indices.size());
