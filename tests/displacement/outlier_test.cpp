@@ -137,6 +137,31 @@ TEST(HandFrames, EkfLeavesOutTheBadSpotOrDoesNotUpdate) {
   }
 }
 
+// A spot with no redundancy cannot be tested: one spot on screen A with both of screen B's
+// determines theta and phi alone, so an error in it is absorbed by them and the test passes. The
+// solve says so (untestable_spots), and the spots that have redundancy stay testable.
+TEST(HandFrames, ASpotWithoutRedundancyIsReportedUntestable) {
+  const ModuleGeometry g = ModuleGeometry::Paper();
+  const Solver solver(g, SolverOptions{});
+  Observation obs = PaperHandFrame();
+  obs.spots.erase(obs.spots.begin() + 1);  // screen A laser 1
+  Vector6 est;
+  SolveSummary s = solver.Solve(obs, Start(), &est);
+  ASSERT_EQ(s.status, SolveStatus::kConverged) << s.BriefReport();
+  EXPECT_TRUE(s.tested);
+  EXPECT_EQ(s.redundancy, 1);  // the v difference of screen B's two spots
+  EXPECT_EQ(s.untestable_spots, 1);
+  obs.spots[0].uv_m.y() += 0.020;  // the untestable spot: absorbed by theta, not seen
+  s = solver.Solve(obs, Start(), &est);
+  EXPECT_EQ(s.status, SolveStatus::kConverged) << s.BriefReport();
+  EXPECT_EQ(s.untestable_spots, 1);
+  EXPECT_GT(std::abs(est[kTheta]), 1e-4);  // 20 mm over 100 m
+  obs.spots[0].uv_m.y() -= 0.020;
+  obs.spots[2].uv_m.y() += 0.020;  // a screen B spot: its v is tested, but tied with the other
+  s = solver.Solve(obs, Start(), &est);
+  EXPECT_EQ(s.status, SolveStatus::kUnresolvedOutlier) << s.BriefReport();
+}
+
 TEST(Ekf, RejectsTwoSpotsOfOneLaserOnOneScreen) {
   const ModuleGeometry g = ModuleGeometry::Paper();
   DisplacementEkf ekf(g, EkfOptions{});

@@ -167,6 +167,15 @@ struct Ldlt {
     }
   }
 
+  // True when lambda_min(A) >= bound is proven, A having unit diagonal (so lambda_max <= 6):
+  // first by the cheap lambda_min >= det(A) / lambda_max^5 = prod(d) / 6^5, else by
+  // lambda_min >= 1 / trace(A^-1).
+  bool ProvesMinEigenvalue(double bound) const {
+    double det = 1.0;
+    for (double di : d) det *= di;
+    return det >= bound * 7776.0 || 1.0 / TraceOfInverse() >= bound;
+  }
+
   // trace(A^-1) = sum_i |row i of L^-1|^2 / d_i, since A^-1 = L^-T D^-1 L^-1.
   double TraceOfInverse() const {
     double M[6][6] = {};  // L^-1, unit lower triangular
@@ -270,7 +279,7 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
     // above the accuracy of a symmetric eigensolver: the inverse by LDL^T, the singular values
     // from the eigenvalues alone.
     Ldlt f;
-    if (f.Factor(Hs) && 1.0 / f.TraceOfInverse() >= 6.0 * std::max(kEigenTrust, rcond * rcond)) {
+    if (f.Factor(Hs) && f.ProvesMinEigenvalue(6.0 * std::max(kEigenTrust, rcond * rcond))) {
       for (int j = 0; j < 6; ++j) {
         Vector6 x;
         f.Solve(Vector6::Unit(j), &x);
@@ -408,7 +417,7 @@ Vector6 ComputeStep(const Linearization& lin, double rcond, double lambda, Decom
     Ldlt f;
     // lambda_min(Hs) >= 1 / trace(Hs^-1) and lambda_max(Hs) <= trace(Hs) <= 6 (unit diagonal):
     // then every singular value of Js is >= rcond * s_max and nothing is truncated.
-    if (f.Factor(Hs) && 1.0 / f.TraceOfInverse() >= 6.0 * rcond * rcond) {
+    if (f.Factor(Hs) && f.ProvesMinEigenvalue(6.0 * rcond * rcond)) {
       Vector6 xs;
       if (lambda > 0.0) {
         Matrix6 A = Hs;
@@ -507,7 +516,8 @@ void SpotStatistics(const Problem& prob, const Linearization& lin, const Decompo
   for (int k = 0; k < prob.n_spots; ++k) {
     const Eigen::Matrix<double, 2, 6> Js = lin.J.block<2, 6>(2 * k, 0) * Dinv.asDiagonal();
     const Eigen::Matrix2d B = Eigen::Matrix2d::Identity() - Js * K * Js.transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(0.5 * (B + B.transpose()));
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es;
+    es.computeDirect(0.5 * (B + B.transpose()));
     const Eigen::Vector2d rk = lin.r.segment<2>(2 * k);
     w[k] = 0.0;
     dof[k] = 0;
@@ -780,6 +790,15 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
   for (int k = 0; k < prob.n_spots; ++k)
     ss += lin.r.segment<2>(2 * k).squaredNorm() / (prob.inv_sigma[k] * prob.inv_sigma[k]);
   summary.residual_rms = prob.n_spots > 0 ? std::sqrt(ss / (2.0 * prob.n_spots)) : 0.0;
+  if (summary.tested && IsUsable(status)) {
+    // Say which used spots the test cannot see (no redundancy): errors there pass unnoticed.
+    double w[kMaxSpots];
+    int dof[kMaxSpots];
+    SpotStatistics(prob, lin, dec, w, dof);
+    summary.untestable_spots = 0;
+    for (int k = 0; k < prob.n_spots; ++k)
+      if (dof[k] == 0) ++summary.untestable_spots;
+  }
   summary.singular_values = dec.s;
   summary.rank = dec.rank;
   if (!summary.tested) summary.redundancy = std::max(0, lin.rows - dec.rank);

@@ -169,7 +169,8 @@ struct SolveSummary {
   int redundancy = 0;           // rows - rank of the rows used
   double test_statistic = 0.0;  // |whitened residual|^2 of the rows used (= 2 final_cost)
   double test_threshold = 0.0;  // ChiSquareQuantile(gate_probability, redundancy)
-  int untestable_spots = 0;     // spots with no redundancy, when an outlier was searched for
+  int untestable_spots = 0;     // tested solves: spots with no redundancy (an error in one of
+                                // them cannot be seen: the test passes whatever it is)
 
   std::string BriefReport() const;
 };
