@@ -43,9 +43,9 @@ TEST(Observability, SigmaPsiOfThePaperLayout) {
 }
 
 // Without the prior, z is known only through the second-order dependence of screen B's spots on
-// theta and phi: the smallest singular value of the column-scaled Jacobian is 2.7e-7 of the
-// largest. With the default rcond (1e-9) that direction is kept and z gets an honest, enormous
-// sigma; with rcond = 1e-6 it is truncated (rank 5), its variance stays huge and finite.
+// theta and phi: the smallest singular value of the column-scaled Jacobian is tiny but above
+// 1e-9 of the largest. With the default rcond (1e-9) that direction is kept and z gets an honest,
+// enormous sigma; with rcond = 1e-6 it is truncated (rank 5), its variance stays huge and finite.
 TEST(Observability, ParallelBeamsWithoutPriorLeaveZUndetermined) {
   SolverOptions o;
   o.z_prior_sigma_m = 0;

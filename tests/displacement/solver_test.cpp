@@ -216,11 +216,9 @@ TEST(Solver, CovarianceIsInverseOfWhitenedNormalMatrix) {
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j)
       EXPECT_NEAR(s.covariance(i, j), C(i, j), 1e-6 * std::sqrt(C(i, i) * C(j, j)));
-  // Singular values are those of the column-scaled whitened Jacobian (solver.h): each of their
-  // squares is an eigenvalue of D^-1 H D^-1, D = sqrt(diag H), in descending order.
-  const Vector6 Dinv = H.diagonal().cwiseSqrt().cwiseInverse();
-  const Matrix6 Hs = Dinv.asDiagonal() * H * Dinv.asDiagonal();
-  const Vector6 lambda = Eigen::SelfAdjointEigenSolver<Matrix6>(Hs).eigenvalues().reverse();
+  // Singular values are those of the (unscaled) whitened Jacobian: each of their squares is an
+  // eigenvalue of the H built here, in descending order (not only their sum, trace H).
+  const Vector6 lambda = Eigen::SelfAdjointEigenSolver<Matrix6>(H).eigenvalues().reverse();
   for (int i = 0; i < 6; ++i)
     EXPECT_NEAR(s.singular_values[i] * s.singular_values[i], lambda[i], 1e-6 * lambda[i]) << i;
 }

@@ -206,7 +206,8 @@ constexpr double kMaxTruncatedVariance = 1e30;
 //    down to the smallest singular values, so the truncation rule is applied faithfully.
 struct Decomposition {
   Vector6 D = Vector6::Ones();  // column scale
-  Vector6 s = Vector6::Zero();  // descending
+  Vector6 s = Vector6::Zero();  // of Js, descending (eigen and QR routes; 0 in the Cholesky one)
+  Vector6 reported = Vector6::Zero();  // of the unscaled whitened J, descending (every route)
   Matrix6 U = Matrix6::Identity();
   Matrix6 V = Matrix6::Identity();
   Vector6 qtr = Vector6::Zero();  // (Q^T r)[0:6], QR route
@@ -266,6 +267,16 @@ struct Decomposition {
   }
 };
 
+// Singular values of the unscaled whitened J from the eigenvalues of H = J^T J (descending), as
+// SolveSummary::singular_values reports them.
+inline Vector6 UnscaledSingularValues(const Matrix6& H) {
+  const Vector6 lambda =
+      Eigen::SelfAdjointEigenSolver<Matrix6>(H, Eigen::EigenvaluesOnly).eigenvalues();
+  Vector6 s;
+  for (int i = 0; i < 6; ++i) s[i] = std::sqrt(std::max(lambda[5 - i], 0.0));
+  return s;
+}
+
 // Smallest lambda_min / lambda_max of Js^T Js for which its eigendecomposition is used.
 constexpr double kEigenTrust = 1e-10;
 
@@ -285,9 +296,8 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
         f.Solve(Vector6::Unit(j), &x);
         d->Hs_inv.col(j) = x;
       }
-      const Vector6 lambda =
-          Eigen::SelfAdjointEigenSolver<Matrix6>(Hs, Eigen::EigenvaluesOnly).eigenvalues();
-      for (int i = 0; i < 6; ++i) d->s[i] = std::sqrt(std::max(lambda[5 - i], 0.0));
+      d->s.setZero();
+      d->reported = UnscaledSingularValues(lin.H);
       d->Hs = Hs;
       d->gs = lin.g.cwiseProduct(Dinv);
       d->from_cholesky = true;
@@ -305,6 +315,7 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
         d->s[i] = std::sqrt(lambda[5 - i]);
         d->V.col(i) = es.eigenvectors().col(5 - i);
       }
+      d->reported = UnscaledSingularValues(lin.H);
       d->gs = lin.g.cwiseProduct(Dinv);
       d->from_normal_equations = true;
       d->threshold = rcond * d->s[0];
@@ -352,6 +363,9 @@ void Decompose(const Linearization& lin, double rcond, Decomposition* d) {
 #endif
   d->U = svd.matrixU();
   d->V = svd.matrixV();
+  // J = Q [R; 0] D, so J's singular values are those of R D.
+  d->reported =
+      Eigen::JacobiSVD<Matrix6, Eigen::NoQRPreconditioner>(R * d->D.asDiagonal()).singularValues();
   d->threshold = rcond * d->s[0];
   d->rank = 0;
   for (int i = 0; i < 6; ++i)
@@ -799,7 +813,7 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
     for (int k = 0; k < prob.n_spots; ++k)
       if (dof[k] == 0) ++summary.untestable_spots;
   }
-  summary.singular_values = dec.s;
+  summary.singular_values = dec.reported;
   summary.rank = dec.rank;
   if (!summary.tested) summary.redundancy = std::max(0, lin.rows - dec.rank);
   summary.covariance = dec.Covariance();
@@ -821,7 +835,7 @@ bool CovarianceAt(const ModuleGeometry& geometry, const SolverOptions& options,
   Decomposition dec;
   Decompose(lin, options.rcond, &dec);
   if (covariance) *covariance = dec.Covariance();
-  if (singular_values) *singular_values = dec.s;
+  if (singular_values) *singular_values = dec.reported;
   if (rank) *rank = dec.rank;
   return true;
 }

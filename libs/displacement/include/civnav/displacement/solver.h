@@ -36,7 +36,9 @@
 // Covariance = D^-1 (Js^T Js)^+ D^-1 of the whitened system at the solution (with the rule
 // above), ordered x y z theta phi psi. With parallel beams and no distance meter, z's variance is
 // the prior's and theta, phi are determined only given z (see kinematics.h).
-// SolveSummary::singular_values are those of Js (dimensionless).
+// SolveSummary::singular_values are those of the unscaled whitened J (as displacement_t has always
+// carried them); the rank is decided on those of Js, so the two can differ (e.g. with the prior's
+// z, J's smallest singular value is ~1e-4 of its largest, Js's ~3e-2).
 //
 // Consistency and outliers (gate_probability = p > 0; see docs/displacement.md).
 //  - Global test: at the converged solution, T = |r|^2 of the rows used against the chi-square
@@ -158,7 +160,7 @@ struct SolveSummary {
   double initial_cost = 0.0;                  // 0.5 |whitened residual|^2 at the start, all spots
   double final_cost = 0.0;                    // at the estimate, spots used
   double residual_rms = 0.0;                  // RMS of the used spots' coordinate residuals, metres
-  Vector6 singular_values = Vector6::Zero();  // of the whitened Jacobian, descending
+  Vector6 singular_values = Vector6::Zero();  // of the (unscaled) whitened J, descending
   int rank = 0;
   Matrix6 covariance = Matrix6::Identity() * kUnknownVariance;  // x y z theta phi psi
   int spots_used = 0;
