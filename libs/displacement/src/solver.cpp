@@ -5,6 +5,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -702,8 +703,8 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
   }
   // The consistency test, and outliers located where they can be (rule in solver.h).
   Vector6 all_spots_estimate = P;
-  Linearization all_spots_lin;
-  Decomposition all_spots_dec;
+  std::optional<Linearization> all_spots_lin;  // kept only when a frame fails its test
+  std::optional<Decomposition> all_spots_dec;
   bool removed = false;
   while (IsUsable(status) && options_.gate_probability > 0.0) {
     summary.redundancy = lin.rows - dec.rank;
@@ -726,8 +727,8 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
     }
     if (!removed) {
       all_spots_estimate = P;
-      all_spots_lin = lin;
-      all_spots_dec = dec;
+      all_spots_lin.emplace(lin);
+      all_spots_dec.emplace(dec);
     }
     double w[kMaxSpots];
     int dof[kMaxSpots];
@@ -787,8 +788,8 @@ SolveSummary Solver::Solve(const Observation& obs, const Vector6& start, Vector6
       status = SolveStatus::kUnresolvedOutlier;
     }
     P = all_spots_estimate;
-    lin = all_spots_lin;
-    dec = all_spots_dec;
+    lin = *all_spots_lin;
+    dec = *all_spots_dec;
     summary.rejected_spot_indices.clear();
     const char* unused = "";
     BuildProblem(geometry_, options_, obs, &prob, &unused);
