@@ -138,6 +138,7 @@ inline Vector6 ColumnScale(const Matrix6& H) {
 struct Ldlt {
   double L[6][6];
   double d[6];
+  double inv_d[6];
 
   bool Factor(const Matrix6& A) {
     for (int j = 0; j < 6; ++j) {
@@ -145,10 +146,11 @@ struct Ldlt {
       for (int k = 0; k < j; ++k) dj -= L[j][k] * L[j][k] * d[k];
       if (!(dj >= kMinScaledPivot * A(j, j)) || !(dj > 0.0)) return false;
       d[j] = dj;
+      inv_d[j] = 1.0 / dj;
       for (int i = j + 1; i < 6; ++i) {
         double v = A(i, j);
         for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k] * d[k];
-        L[i][j] = v / dj;
+        L[i][j] = v * inv_d[j];
       }
     }
     return true;
@@ -162,7 +164,7 @@ struct Ldlt {
       y[i] = v;
     }
     for (int i = 5; i >= 0; --i) {
-      double v = y[i] / d[i];
+      double v = y[i] * inv_d[i];
       for (int k = i + 1; k < 6; ++k) v -= L[k][i] * (*x)[k];
       (*x)[i] = v;
     }
@@ -420,12 +422,12 @@ SolveStatus BuildProblem(const ModuleGeometry& g, const SolverOptions& o, const 
 }
 
 // The step at *lin with damping lambda (0: Gauss-Newton), in the rank of the truncation rule:
-// by Cholesky of the scaled normal equations when they provably have rank 6, else from the
+// by Cholesky of the scaled normal equations (D = ColumnScale(lin.H)) when they provably have
+// rank 6, else from the
 // decomposition (then *decomposed = true and *dec holds it).
-Vector6 ComputeStep(const Linearization& lin, double rcond, double lambda, Decomposition* dec,
-                    bool* decomposed) {
+Vector6 ComputeStep(const Linearization& lin, const Vector6& D, double rcond, double lambda,
+                    Decomposition* dec, bool* decomposed) {
   if (!*decomposed) {
-    const Vector6 D = ColumnScale(lin.H);
     const Vector6 Dinv = D.cwiseInverse();
     const Matrix6 Hs = lin.H.cwiseProduct(Dinv * Dinv.transpose());
     const Vector6 gs = lin.g.cwiseProduct(Dinv);
@@ -463,7 +465,7 @@ SolveStatus IterateImpl(const Problem& prob, const SolverOptions& o, Vector6* P,
   bool decomposed = false;  // *dec belongs to *lin
   for (int k = 0; k < o.max_iterations;) {
     const Vector6 dc = ColumnScale(lin->H);
-    Vector6 step = ComputeStep(*lin, o.rcond, lambda, dec, &decomposed);
+    Vector6 step = ComputeStep(*lin, dc, o.rcond, lambda, dec, &decomposed);
     if (!step.allFinite()) {
       if (!decomposed) Decompose(*lin, o.rcond, dec);
       decomposed = true;
