@@ -10,6 +10,8 @@
 #include <new>
 #include <random>
 
+#include <Eigen/Eigenvalues>
+
 #include "test_util.h"
 
 // Counts heap allocations, to check that Solve() does not allocate in its common path.
@@ -214,8 +216,11 @@ TEST(Solver, CovarianceIsInverseOfWhitenedNormalMatrix) {
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j)
       EXPECT_NEAR(s.covariance(i, j), C(i, j), 1e-6 * std::sqrt(C(i, i) * C(j, j)));
-  // Singular values are those of the whitened Jacobian: their squares are H's eigenvalues.
-  EXPECT_NEAR(s.singular_values.squaredNorm(), H.trace(), 1e-9 * H.trace());
+  // Singular values are those of the (unscaled) whitened Jacobian: each of their squares is an
+  // eigenvalue of the H built here, in descending order (not only their sum, trace H).
+  const Vector6 lambda = Eigen::SelfAdjointEigenSolver<Matrix6>(H).eigenvalues().reverse();
+  for (int i = 0; i < 6; ++i)
+    EXPECT_NEAR(s.singular_values[i] * s.singular_values[i], lambda[i], 1e-6 * lambda[i]) << i;
 }
 
 TEST(Solver, GateRejectsAnOutlierWithThreeLasersPerStation) {
@@ -254,7 +259,7 @@ TEST(Solver, GateDisabledKeepsEverySpot) {
   g.lasers_a.push_back(Laser{{0.3, 0.8, 0}, {0, 0, 1}});
   g.lasers_b.push_back(Laser{{-0.3, 0.8, 0}, {0, 0, -1}});
   SolverOptions o;
-  o.gate_chi2 = 0;
+  o.gate_probability = 0;
   const Solver solver(g, o);
   Observation obs = PredictAll(g, PaperTruth(), 0.001);
   obs.spots[1].uv_m.x() += 0.05;
@@ -265,18 +270,33 @@ TEST(Solver, GateDisabledKeepsEverySpot) {
   EXPECT_GT(s.residual_rms, 0.005);
 }
 
-TEST(Solver, SpotOrderDoesNotMatter) {
-  const ModuleGeometry g = ModuleGeometry::Paper();
+// Observation::spots may come in any order: rejected_spot_indices index into the caller's order
+// (3+3 lasers, so the outlier is locatable), and the solution does not depend on it.
+TEST(Solver, RejectedIndicesReferToTheCallersSpotOrder) {
+  ModuleGeometry g = ModuleGeometry::Paper();
+  g.lasers_a.push_back(Laser{{0.3, 0.8, 0}, {0, 0, 1}});
+  g.lasers_b.push_back(Laser{{-0.3, 0.8, 0}, {0, 0, -1}});
   const Solver solver(g, SolverOptions{});
   std::mt19937 rng(77);
-  Observation obs = PredictAll(g, PaperTruth(), 0.001);
-  testing::AddUniformNoise(0.001, &rng, &obs);
-  Observation shuffled = obs;
-  std::reverse(shuffled.spots.begin(), shuffled.spots.end());
-  Vector6 a, b;
-  solver.Solve(obs, PaperStart(), &a);
-  solver.Solve(shuffled, PaperStart(), &b);
-  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-12);
+  Observation obs = PredictAll(g, PaperTruth(), testing::kSigma);
+  testing::AddUniformNoise(testing::kA, &rng, &obs);
+  obs.spots[4].uv_m.x() += 0.03;  // screen B, laser 1
+  Vector6 first;
+  solver.Solve(obs, PaperStart(), &first);
+  std::vector<int> order = {0, 1, 2, 3, 4, 5};
+  for (int trial = 0; trial < 6; ++trial) {
+    std::shuffle(order.begin(), order.end(), rng);
+    Observation shuffled;
+    for (int i : order) shuffled.spots.push_back(obs.spots[i]);
+    Vector6 est;
+    const SolveSummary s = solver.Solve(shuffled, PaperStart(), &est);
+    ASSERT_EQ(s.status, SolveStatus::kConverged) << s.BriefReport();
+    ASSERT_EQ(s.rejected_spot_indices.size(), 1u);
+    const Spot& rejected = shuffled.spots[s.rejected_spot_indices[0]];
+    EXPECT_EQ(rejected.screen, Screen::kB);
+    EXPECT_EQ(rejected.laser, 1);
+    EXPECT_LT((est - first).cwiseAbs().maxCoeff(), 1e-12);
+  }
 }
 
 TEST(Solver, NanInputIsInvalidAndNeverProducesNan) {
@@ -385,7 +405,8 @@ TEST(SolverOptions, ValidationMessagesNameOptionValueAndConstraint) {
       {[](SolverOptions* o) { o->rcond = 0; }, "rcond", "0"},
       {[](SolverOptions* o) { o->z_prior_sigma_m = NAN; }, "z_prior_sigma_m", "nan"},
       {[](SolverOptions* o) { o->default_sigma_m = 0; }, "default_sigma_m", "0"},
-      {[](SolverOptions* o) { o->gate_chi2 = INFINITY; }, "gate_chi2", "inf"},
+      {[](SolverOptions* o) { o->gate_probability = 1; }, "gate_probability", "1"},
+      {[](SolverOptions* o) { o->gate_probability = NAN; }, "gate_probability", "nan"},
       {[](SolverOptions* o) { o->lm_initial_lambda = -1e-3; }, "lm_initial_lambda", "-0.001"},
   };
   for (const Case& c : cases) {
