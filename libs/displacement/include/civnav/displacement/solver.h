@@ -27,12 +27,13 @@
 // solves the directions the measurements determine (e.g. only screen B seen: x, y, psi and the
 // prior's z; theta, phi stay at the start).
 // How it is computed. A step is solved by Cholesky (LDL^T) of the 6x6 scaled normal equations
-// when every pivot is >= 1e-10 and 1 / trace((Js^T Js)^-1) >= 6 rcond^2 (which proves rank 6:
-// lambda_min >= 1/trace(inverse), lambda_max <= trace = 6); otherwise by the truncated SVD of Js
-// (Householder QR of [Js r], then a Jacobi SVD of R). At the solution, singular values and
-// covariance come from the symmetric eigendecomposition of Js^T Js when its eigenvalue ratio is
-// >= max(1e-10, 100 rcond^2), where it is accurate and rank = 6 by the rule; otherwise from the
-// QR + SVD route, which resolves singular values down to rcond * s_max.
+// when every pivot is >= 1e-10 and rank 6 is proven: lambda_min >= 6 rcond^2 by
+// lambda_min >= det / 6^5 or lambda_min >= 1 / trace(inverse), with lambda_max <= trace = 6;
+// otherwise by the truncated SVD of Js (Householder QR of [Js r], then a Jacobi SVD of R). At the
+// solution the same three routes, in order: rank 6 proven (with lambda_min >= 6e-10 as well):
+// covariance from the LDL^T inverse; else the symmetric eigendecomposition of Js^T Js when its
+// eigenvalue ratio is >= max(1e-10, 100 rcond^2) (accurate, rank 6 by the rule); else QR + SVD,
+// which resolves singular values down to rcond * s_max.
 // Covariance = D^-1 (Js^T Js)^+ D^-1 of the whitened system at the solution (with the rule
 // above), ordered x y z theta phi psi. With parallel beams and no distance meter, z's variance is
 // the prior's and theta, phi are determined only given z (see kinematics.h).
