@@ -119,7 +119,9 @@ TEST(Convert, EveryStatusHasItsOwnCode) {
                    S::kTooFewSpots, S::kInvalidInput,  S::kUnresolvedOutlier, S::kStuck};
   for (S a : all)
     for (S b : all)
-      if (a != b) EXPECT_NE(ToStatusCode(a), ToStatusCode(b)) << ToString(a) << " " << ToString(b);
+      if (a != b) {
+        EXPECT_NE(ToStatusCode(a), ToStatusCode(b)) << ToString(a) << " " << ToString(b);
+      }
 }
 
 TEST(Convert, ImageViewOfEveryFormat) {
