@@ -61,6 +61,11 @@ std::vector<displacement::FrameComponents> FrameComponentsOf(
   return c;
 }
 
+std::string SpotName(const displacement::Spot& spot) {
+  return "spot of laser " + std::to_string(spot.laser) + " on screen " +
+         (spot.screen == displacement::Screen::kA ? "A" : "B");
+}
+
 }  // namespace
 
 EstimatorNode::EstimatorNode(const Config& config, const runtime::Options& options)
@@ -181,11 +186,10 @@ void EstimatorNode::OnImage(runtime::Context& ctx, const image_t& msg) {
   }
   const auto assignment = screen::AssignSpots(predicted.uv_m, detections, camera.gate_m);
   for (int d : assignment.unmatched_detections)
-    ctx.Count("unassigned_spot", "module " + std::to_string(msg.module) + " camera '" +
-                                      msg.source + "': spot at pixel (" +
-                                      std::to_string(detections[d].px.x()) + ", " +
-                                      std::to_string(detections[d].px.y()) +
-                                      ") is not within gate_m of any laser's predicted spot");
+    ctx.Count("unassigned_spot", "module " + std::to_string(msg.module) + " camera '" + msg.source +
+                                     "': spot at pixel (" + std::to_string(detections[d].px.x()) +
+                                     ", " + std::to_string(detections[d].px.y()) +
+                                     ") is not within gate_m of any laser's predicted spot");
   displacement::Observation part;
   for (const auto& [laser, d] : assignment.pairs)
     part.spots.push_back(
@@ -249,13 +253,16 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
     }
     if (frame.module == 0) first_trace_ = trace_;
   }
-  for (int idx : sum.rejected_spot_indices) {
-    const auto& spot = frame.observation.spots[idx];
-    ctx.Count("gated_spot", where + ": spot of laser " + std::to_string(spot.laser) +
-                                 " on screen " +
-                                 (spot.screen == displacement::Screen::kA ? "A" : "B") +
-                                 " failed the chi-square gate");
-  }
+  // A usable solve may have located one spot as the frame's outlier and solved without it; an
+  // unresolved outlier is published with its status (so a user sees it) but used by nothing.
+  for (int idx : sum.rejected_spot_indices)
+    ctx.Count("gated_spot", where + ": " + SpotName(frame.observation.spots[idx]) +
+                                " located as the frame's outlier and left out of the solve");
+  if (sum.status == displacement::SolveStatus::kUnresolvedOutlier)
+    ctx.Count("unresolved_outlier",
+              where +
+                  ": the frame fails the consistency test and its outlier cannot be located; "
+                  "not used by the chain");
   ctx.Publish(
       ctx.Channel("displacement"),
       convert::ToDisplacementMessage(frame.utime, "solve", frame.module, step.estimate, sum));
@@ -276,9 +283,14 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
     LogDebug("module " + std::to_string(frame.module) + ": " + sum.BriefReport());
   }
 
-  if (step.ekf_update && step.ekf_update->spots_rejected > 0)
-    ctx.Count("gated_spot",
-               where + ": EKF gated " + std::to_string(step.ekf_update->spots_rejected) + " spots");
+  if (step.ekf_update) {
+    const auto& u = *step.ekf_update;
+    for (int idx : u.rejected_spot_indices)
+      ctx.Count("ekf_gated_spot", where + ": EKF: " + SpotName(frame.observation.spots[idx]) +
+                                      " located as the innovation's outlier and left out");
+    if (u.status == displacement::DisplacementEkf::UpdateStatus::kUnresolvedOutlier)
+      ctx.Count("ekf_unresolved_outlier", where + ": EKF: " + u.message + "; prediction only");
+  }
   if (step.ekf_restarted)
     LogWarn(where + ": EKF re-initialised from the solve after " +
             std::to_string(displacement::ModuleTracker::kMaxFailedUpdates) +

@@ -1,6 +1,6 @@
 # Integration tests of the programs through file:// LCM logs (and a UDP multicast smoke test in a
 # private network namespace).
-civnav_add_test(programs_test SOURCES programs_test.cpp DEPS civnav::runtime civnav::core civnav::convert civnav::displacement)
+civnav_add_test(programs_test SOURCES programs_test.cpp DEPS civnav::runtime civnav::core civnav::convert civnav::displacement civnav::eval)
 target_compile_definitions(programs_test PRIVATE
   ESTIMATOR_EXE="$<TARGET_FILE:displacement-estimator>"
   SIM_EXE="$<TARGET_FILE:civnav-sim>"

@@ -21,6 +21,7 @@
 #include "civnav/core/chi2.h"
 #include "civnav/core/csv.h"
 #include "civnav/displacement/kinematics.h"
+#include "civnav/eval/scoring.h"
 
 namespace {
 
@@ -614,32 +615,49 @@ class ImportedSpots : public ::testing::Test {
 
   static civnav::displacement::Vector6 Truth(int k) {
     civnav::displacement::Vector6 p;
-    p << 0.1 + 0.01 * std::sin(0.1 * k), 1.02 - 0.002 * std::cos(0.07 * k), 100, 0.001, 0.002,
-        0.003 + 0.001 * std::sin(0.05 * k);
+    // The paper's disturbance x = 0.01 sin(0.1 t) (t in seconds, frames at 10 Hz), y and psi
+    // moving alike: a motion the paper config's EKF process noise is tuned for.
+    p << 0.1 + 0.01 * std::sin(0.01 * k), 1.02 - 0.002 * std::cos(0.007 * k), 100, 0.001, 0.002,
+        0.003 + 0.001 * std::sin(0.005 * k);
     return p;
   }
   static int64_t Utime(int k) { return 1700000000000000 + 100000LL * k; }
 
-  // The CSV; sigma_column: "" for none, else the value written in each row.
-  static void WriteCsv(const std::string& path, const std::string& sigma_column) {
+  // The CSV; sigma_column: "" for none, else the value written in each row. With `outliers`,
+  // every frame k with k % 10 == 5 has one coordinate (a seeded choice of spot and of u or v) off
+  // by a seeded 10-50 mm of either sign, as in the outside check of issue 5.
+  static void WriteCsv(const std::string& path, const std::string& sigma_column,
+                       bool outliers = false) {
     using civnav::displacement::Screen;
     const auto g = civnav::displacement::ModuleGeometry::Paper();
     std::mt19937 rng(2010);
+    std::mt19937 bad_rng(77);
     std::uniform_real_distribution<double> u(-kA, kA);
+    std::uniform_int_distribution<int> which(0, 7);
+    std::uniform_real_distribution<double> size(0.010, 0.050);
+    std::bernoulli_distribution negative(0.5);
     std::ofstream out(path);
     out << "utime,module,screen,laser,u_m,v_m" << (sigma_column.empty() ? "" : ",sigma_m") << "\n";
     out.precision(17);
-    for (int k = 0; k < kFrames; ++k)
+    for (int k = 0; k < kFrames; ++k) {
+      const bool bad_frame = outliers && IsOutlierFrame(k);
+      const int bad = bad_frame ? which(bad_rng) : -1;  // spot * 2 + (0: u, 1: v)
+      const double off = bad_frame ? (negative(bad_rng) ? -1 : 1) * size(bad_rng) : 0.0;
+      int spot = 0;
       for (Screen screen : {Screen::kA, Screen::kB})
-        for (int laser = 0; laser < 2; ++laser) {
+        for (int laser = 0; laser < 2; ++laser, ++spot) {
           Eigen::Vector2d uv;
           ASSERT_TRUE(civnav::displacement::PredictSpot(g, Truth(k), screen, laser, &uv, nullptr));
+          uv.x() += u(rng) + (bad == 2 * spot ? off : 0.0);
+          uv.y() += u(rng) + (bad == 2 * spot + 1 ? off : 0.0);
           out << Utime(k) << ",0," << (screen == Screen::kA ? "A" : "B") << "," << laser << ","
-              << uv.x() + u(rng) << "," << uv.y() + u(rng);
+              << uv.x() << "," << uv.y();
           if (!sigma_column.empty()) out << "," << sigma_column;
           out << "\n";
         }
+    }
   }
+  static bool IsOutlierFrame(int k) { return k % 10 == 5; }
 
   // Imports csv, runs the estimator with config, returns the mean NEES of the usable solves.
   static double MeanNees(const Dir& d, const std::string& csv, const std::string& config,
@@ -747,6 +765,83 @@ TEST_F(ImportedSpots, NeesWithASigmaColumnOverridesTheConfig) {
   ASSERT_EQ(m.n_spots, 2);
   EXPECT_DOUBLE_EQ(m.spots[0].sigma_m, 0.0005);
   EXPECT_DOUBLE_EQ(m.spots[1].sigma_m, 0.0);  // empty: the estimator's default
+}
+
+// The outside check of issue 5, through the programs: one coordinate 10-50 mm off in every tenth
+// frame of the paper's module (2+2 parallel lasers). Such an outlier cannot be located from one
+// frame (a u error spreads over all four spots, a v error over both spots of its screen), so the
+// solve must say UNRESOLVED_OUTLIER, never CONVERGED, and the chain must not use it; the EKF,
+// whose prediction gives every spot redundancy, locates it and stays within its bound.
+TEST_F(ImportedSpots, OneBadCoordinateIsNeverReportedAsAGoodDisplacement) {
+  Dir d("outliers");
+  WriteCsv(d / "spots.csv", "", /*outliers=*/true);
+  std::string out;
+  ASSERT_EQ(
+      RunCmd(std::string(IMPORT_EXE) + " spots " + (d / "spots.csv") + " --out " + (d / "s.lcmlog"),
+             &out),
+      0)
+      << out;
+  ASSERT_EQ(
+      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
+                 " --in 'file://" + (d / "s.lcmlog") + "?speed=0' --out 'file://" +
+                 (d / "o.lcmlog") + "?mode=w' --results " + (d / "res"),
+             &out),
+      0)
+      << out;
+  const int bad_frames = kFrames / 10;
+  EXPECT_NE(out.find("counted (ekf_gated_spot " + std::to_string(bad_frames) +
+                     ", unresolved_outlier " + std::to_string(bad_frames) + ")"),
+            std::string::npos)
+      << out;
+
+  // Reads poses.csv or tracks.csv: status and the 5-dof NEES given z, by frame.
+  auto read = [&](const std::string& file, std::vector<std::string>* status,
+                  std::vector<double>* nees) {
+    civnav::CsvReader rows(d / ("res/" + file));
+    std::vector<std::string> f;
+    while (rows.Next(&f)) {
+      const int k = static_cast<int>((std::stoll(f[0]) - Utime(0)) / 100000);
+      ASSERT_GE(k, 0);
+      ASSERT_LT(k, kFrames);
+      civnav::displacement::Vector6 e;
+      civnav::displacement::Matrix6 c;
+      for (int i = 0; i < 6; ++i) e[i] = std::stod(f[2 + i]) - Truth(k)[i];
+      int col = 10;
+      for (int i = 0; i < 6; ++i)
+        for (int j = i; j < 6; ++j) c(i, j) = c(j, i) = std::stod(f[col++]);
+      (*status)[k] = f[rows.Column("status")];
+      (*nees)[k] = civnav::eval::NeesGivenZ(e, c);
+    }
+  };
+  std::vector<std::string> status(kFrames), track_status(kFrames);
+  std::vector<double> nees(kFrames, -1), track_nees(kFrames, -1);
+  read("poses.csv", &status, &nees);
+  read("tracks.csv", &track_status, &track_nees);
+  const double bound = civnav::ChiSquareQuantile(0.999, 5);
+  int clean_usable = 0;
+  double clean_nees = 0;
+  for (int k = 0; k < kFrames; ++k) {
+    if (IsOutlierFrame(k)) {
+      EXPECT_EQ(status[k], "UNRESOLVED_OUTLIER") << "frame " << k << " NEES " << nees[k];
+      // Outlier frames after the EKF settled: it used the frame without the bad spot.
+      if (k > 20) EXPECT_LT(track_nees[k], bound) << "EKF at frame " << k;
+    } else if (status[k] == "CONVERGED" || status[k] == "RANK_DEFICIENT") {
+      ++clean_usable;
+      clean_nees += nees[k];
+    }
+  }
+  EXPECT_GE(clean_usable, kFrames - bad_frames - 1);  // a false alarm is 1 in 1000
+  ExpectConsistent(clean_nees / clean_usable, clean_usable);
+  // The chain (one module: station 1) has no epoch at an unresolved frame.
+  civnav::CsvReader chain(d / "res/chain.csv");
+  std::vector<std::string> f;
+  int epochs = 0;
+  while (chain.Next(&f)) {
+    const int k = static_cast<int>((std::stoll(f[0]) - Utime(0)) / 100000);
+    EXPECT_FALSE(IsOutlierFrame(k)) << "chain epoch at outlier frame " << k;
+    ++epochs;
+  }
+  EXPECT_GT(epochs, 0);
 }
 
 TEST(Programs, VersionAndHelp) {

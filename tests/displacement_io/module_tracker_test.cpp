@@ -55,6 +55,33 @@ TEST(ModuleTracker, StartsFromTheLastUsableSolveAndFallsBackAfterFailures) {
   EXPECT_EQ(t.failed_solves(), 0);
 }
 
+// An unresolved outlier (one coordinate 20 mm off: with 2+2 parallel lasers it cannot be
+// located) is not used, neither as the next start nor for the chain, but the solve converged:
+// it is no failure of the start, so any number of them in a row keeps the last usable start. The
+// EKF, whose prediction gives every spot redundancy, locates the bad spot and updates without it.
+TEST(ModuleTracker, UnresolvedOutliersAreNotUsedAndDoNotResetTheStart) {
+  EkfOptions ekf;
+  ModuleTracker t(ModuleGeometry::Paper(), kStart, PaperSolver(), &ekf);
+  std::mt19937 rng(4);
+  auto step = t.Process(Noisy(kTruth, &rng), 0);
+  ASSERT_TRUE(step.usable) << step.solve.BriefReport();
+  const Vector6 good = step.estimate;
+  for (int k = 1; k <= 2 * ModuleTracker::kMaxFailedSolves; ++k) {
+    Observation bad = Noisy(kTruth, &rng);
+    bad.spots[k % bad.spots.size()].uv_m.x() += 0.020;
+    step = t.Process(bad, 100000 * k);
+    EXPECT_EQ(step.solve.status, SolveStatus::kUnresolvedOutlier) << k;
+    EXPECT_FALSE(step.usable);
+    EXPECT_EQ(t.failed_solves(), 0);
+    EXPECT_EQ(t.start(), good);
+    EXPECT_TRUE(t.has_estimate());
+    ASSERT_TRUE(step.ekf_update.has_value());
+    EXPECT_EQ(step.ekf_update->status, DisplacementEkf::UpdateStatus::kUpdatedWithoutOutlier) << k;
+    ASSERT_EQ(step.ekf_update->rejected_spot_indices.size(), 1u);
+    EXPECT_EQ(step.ekf_update->rejected_spot_indices[0], static_cast<int>(k % bad.spots.size()));
+  }
+}
+
 TEST(ModuleTracker, TheEkfStartsAgainAfterAJumpItCannotFollow) {
   EkfOptions ekf;
   ekf.process_noise_density << 1e-5, 1e-5, 0, 1e-9, 1e-9, 1e-6;

@@ -4,10 +4,6 @@
 
 namespace civnav::displacement {
 
-bool Usable(SolveStatus status) {
-  return status == SolveStatus::kConverged || status == SolveStatus::kRankDeficient;
-}
-
 bool InitialisesEkf(SolveStatus status) { return status == SolveStatus::kConverged; }
 
 ModuleTracker::ModuleTracker(const ModuleGeometry& geometry, const Vector6& configured_start,
@@ -24,14 +20,15 @@ ModuleTracker::Step ModuleTracker::Process(const Observation& obs, int64_t utime
     step.finite = false;  // the solver never does this; nothing non-finite is taken up
     return step;
   }
-  step.usable = Usable(step.solve.status);
+  step.usable = IsUsable(step.solve.status);
   // A failed solve reports its start as the estimate. The next frame starts again from the last
   // usable solve; after kMaxFailedSolves failures in a row, from the configured start.
   if (step.usable) {
     start_ = step.estimate;
     has_estimate_ = true;
     failed_solves_ = 0;
-  } else if (++failed_solves_ >= kMaxFailedSolves) {
+  } else if (step.solve.status != SolveStatus::kUnresolvedOutlier &&
+             ++failed_solves_ >= kMaxFailedSolves) {
     start_ = configured_start_;
     has_estimate_ = false;
   }

@@ -15,10 +15,8 @@
 
 namespace civnav::displacement {
 
-/// Whether a solve's estimate may be used: as the next frame's start, in the chain. The one place
-/// that says which statuses mean "use this estimate".
-bool Usable(SolveStatus status);
-/// Whether a solve may (re)initialise an EKF: a usable solve that determines every direction.
+/// Whether a solve may (re)initialise an EKF: a usable solve (IsUsable, solver.h) that determines
+/// every direction.
 bool InitialisesEkf(SolveStatus status);
 
 /// The lasers aimed at one screen whose beams meet it, with their predicted spots (screen metres).
@@ -29,10 +27,12 @@ struct LaserPrediction {
 
 // One module of a running estimator. Each frame is solved from the module's last usable solve;
 // a failed solve leaves the start alone, and after kMaxFailedSolves failures in a row the start
-// goes back to the configured one. With an EKF: it starts at the first solve that InitialisesEkf,
-// is updated with every later frame, and is started again from the solve when kMaxFailedUpdates
-// updates in a row took no spot while the solve InitialisesEkf (the structure jumped farther than
-// the EKF's gate). Nothing non-finite is ever taken up: such a solve changes no state.
+// goes back to the configured one. An unresolved outlier (the solve converged, but the frame is
+// inconsistent and its bad spot cannot be located) is not used and is not a failure of the start.
+// With an EKF: it starts at the first solve that InitialisesEkf, is updated with every later frame,
+// and is started again from the solve when kMaxFailedUpdates updates in a row took no spot while
+// the solve InitialisesEkf (the structure jumped farther than the EKF's gate). Nothing non-finite
+// is ever taken up: such a solve changes no state.
 class ModuleTracker {
  public:
   static constexpr int kMaxFailedSolves = 3;
@@ -46,7 +46,7 @@ class ModuleTracker {
     bool finite = true;  ///< false: the solve was not finite; nothing else happened
     Vector6 estimate = Vector6::Zero();
     SolveSummary solve;
-    bool usable = false;                                       ///< Usable(solve.status)
+    bool usable = false;                                       ///< IsUsable(solve.status)
     std::optional<DisplacementEkf::UpdateSummary> ekf_update;  ///< when the EKF was updated
     bool ekf_restarted = false;  ///< re-initialised from the solve after kMaxFailedUpdates
     bool tracked = false;        ///< the EKF has a finite state at this frame's utime
