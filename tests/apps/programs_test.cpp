@@ -714,8 +714,8 @@ class ImportedSpots : public ::testing::Test {
 
   // The 99.9% band of the mean of n chi-square(5) values.
   static void ExpectConsistent(double nees, int n) {
-    EXPECT_GT(nees, civnav::ChiSquareQuantile(0.0005, 5.0 * n) / n) << n;
-    EXPECT_LT(nees, civnav::ChiSquareQuantile(0.9995, 5.0 * n) / n) << n;
+    EXPECT_GT(nees, civnav::ChiSquareQuantile(0.0005, 5 * n) / n) << n;
+    EXPECT_LT(nees, civnav::ChiSquareQuantile(0.9995, 5 * n) / n) << n;
   }
 };
 
@@ -731,7 +731,7 @@ TEST_F(ImportedSpots, NeesWithoutASigmaColumnThroughThePaperConfig) {
   const double old = MeanNees(d, "spots.csv", ConfigWithSigma(d, "0.001"), &usable);
   RecordProperty("mean_nees_old_default", std::to_string(old));
   EXPECT_NEAR(old, nees / 3.0, 0.05 * nees);
-  EXPECT_LT(old, civnav::ChiSquareQuantile(0.0005, 5.0 * usable) / usable);
+  EXPECT_LT(old, civnav::ChiSquareQuantile(0.0005, 5 * usable) / usable);
 }
 
 TEST_F(ImportedSpots, NeesWithASigmaColumnOverridesTheConfig) {
@@ -824,7 +824,9 @@ TEST_F(ImportedSpots, OneBadCoordinateIsNeverReportedAsAGoodDisplacement) {
     if (IsOutlierFrame(k)) {
       EXPECT_EQ(status[k], "UNRESOLVED_OUTLIER") << "frame " << k << " NEES " << nees[k];
       // Outlier frames after the EKF settled: it used the frame without the bad spot.
-      if (k > 20) EXPECT_LT(track_nees[k], bound) << "EKF at frame " << k;
+      if (k > 20) {
+        EXPECT_LT(track_nees[k], bound) << "EKF at frame " << k;
+      }
     } else if (status[k] == "CONVERGED" || status[k] == "RANK_DEFICIENT") {
       ++clean_usable;
       clean_nees += nees[k];

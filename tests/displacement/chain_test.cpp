@@ -1,6 +1,7 @@
 // Chains of modules (paper Fig. 4): composition, first-order covariance propagation, and a Monte
 // Carlo check of the end station's error against the propagated covariance.
 #include "civnav/displacement/chain.h"
+#include "civnav/core/chi2.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +14,6 @@
 namespace civnav::displacement {
 namespace {
 
-using testing::Chi2Quantile;
 using testing::PaperStart;
 using testing::PaperTruth;
 
@@ -135,7 +135,7 @@ TEST(Chain, TenModuleMonteCarloNeesConsistent) {
     sq += e.cwiseAbs2();
     var += chain[kModules].covariance.diagonal();
   }
-  const double lo = Chi2Quantile(6.0 * kRuns, -1.96), hi = Chi2Quantile(6.0 * kRuns, 1.96);
+  const double lo = ChiSquareQuantile(0.025, 6 * kRuns), hi = ChiSquareQuantile(0.975, 6 * kRuns);
   std::printf("end station (10 modules): NEES mean %.3f, 95%% band [%.3f, %.3f]\n", nees / kRuns,
               lo / kRuns, hi / kRuns);
   const char* names[6] = {"x", "y", "z", "theta", "phi", "psi"};

@@ -1,6 +1,7 @@
 // EKF tracking of the paper's disturbance x = 0.01 sin(0.1 t) sampled at 10 Hz with +-1 mm spot
 // noise: lower RMSE in x than the per-frame solves, and a consistent covariance (NEES).
 #include "civnav/displacement/ekf.h"
+#include "civnav/core/chi2.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +14,6 @@
 namespace civnav::displacement {
 namespace {
 
-using testing::Chi2Quantile;
 using testing::PaperStart;
 using testing::PaperTruth;
 
@@ -97,7 +97,7 @@ TEST(DisplacementEkf, NeesConsistentOverIndependentRuns) {
   constexpr int kRuns = 60;
   double nees = 0;
   for (int run = 0; run < kRuns; ++run) nees += SimulateRun(100 + run).final_nees;
-  const double lo = Chi2Quantile(6.0 * kRuns, -1.96), hi = Chi2Quantile(6.0 * kRuns, 1.96);
+  const double lo = ChiSquareQuantile(0.025, 6 * kRuns), hi = ChiSquareQuantile(0.975, 6 * kRuns);
   std::printf("final-step NEES mean over %d runs %.3f, 95%% band [%.3f, %.3f]\n", kRuns,
               nees / kRuns, lo / kRuns, hi / kRuns);
   EXPECT_GT(nees, lo);

@@ -6,13 +6,13 @@
 #include <cstdio>
 #include <random>
 
+#include "civnav/core/chi2.h"
 #include "civnav/displacement/solver.h"
 #include "test_util.h"
 
 namespace civnav::displacement {
 namespace {
 
-using testing::Chi2Quantile;
 using testing::PaperStart;
 using testing::PaperTruth;
 
@@ -65,7 +65,7 @@ TEST(MonteCarlo, RmseWithinBoundAndNeesConsistentWithZAtPrior) {
       EXPECT_GE(rmse[i], 0.75 * b) << kNames[i];  // and not suspiciously good
     }
   }
-  const double lo = Chi2Quantile(5.0 * n, -1.96), hi = Chi2Quantile(5.0 * n, 1.96);
+  const double lo = ChiSquareQuantile(0.025, 5 * n), hi = ChiSquareQuantile(0.975, 5 * n);
   std::printf("NEES (5 dof) mean %.4f, 95%% band of the mean [%.4f, %.4f]\n", nees_sum / n, lo / n,
               hi / n);
   EXPECT_GT(nees_sum, lo);
@@ -93,7 +93,8 @@ TEST(MonteCarlo, SixDofNeesConsistentWithZDrawnFromPrior) {
     z_sq += e[kZ] * e[kZ];
     nees_sum += e.dot(s.covariance.ldlt().solve(e));
   }
-  const double lo = Chi2Quantile(6.0 * kFrames, -1.96), hi = Chi2Quantile(6.0 * kFrames, 1.96);
+  const double lo = ChiSquareQuantile(0.025, 6 * kFrames),
+               hi = ChiSquareQuantile(0.975, 6 * kFrames);
   std::printf("NEES (6 dof) mean %.4f, 95%% band of the mean [%.4f, %.4f]; z RMSE %.4f m\n",
               nees_sum / kFrames, lo / kFrames, hi / kFrames, std::sqrt(z_sq / kFrames));
   EXPECT_GT(nees_sum, lo);

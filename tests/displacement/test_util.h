@@ -29,11 +29,4 @@ inline void AddUniformNoise(double a, std::mt19937* rng, Observation* obs) {
   if (obs->range_m) *obs->range_m += u(*rng);
 }
 
-// Chi-square quantile by the Wilson-Hilferty approximation (good for dof >= 30).
-inline double Chi2Quantile(double dof, double z_score) {
-  const double h = 2.0 / (9.0 * dof);
-  const double c = 1.0 - h + z_score * std::sqrt(h);
-  return dof * c * c * c;
-}
-
 }  // namespace civnav::displacement::testing
