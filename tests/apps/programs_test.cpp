@@ -17,6 +17,7 @@
 #include <civnav/displacement_t.hpp>
 #include <civnav/laser_spots_t.hpp>
 
+#include "apps_test_util.h"
 #include "civnav/convert/displacement.h"
 #include "civnav/core/chi2.h"
 #include "civnav/core/csv.h"
@@ -25,42 +26,27 @@
 
 namespace {
 
+using civnav::apps_test::Dir;
+using civnav::apps_test::ReadText;
+using civnav::apps_test::RunCmd;
+using civnav::apps_test::WriteText;
 namespace fs = std::filesystem;
 
-struct Dir {
-  explicit Dir(const std::string& name)
-      : path(fs::temp_directory_path() /
-             ("civnav_apps_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~Dir() { fs::remove_all(path); }
-  std::string operator/(const std::string& f) const { return (path / f).string(); }
-  fs::path path;
-};
-
-// Runs a shell command; returns its exit status and stdout+stderr.
-int RunCmd(const std::string& cmd, std::string* output = nullptr) {
-  const std::string capture =
-      fs::temp_directory_path() / ("civnav_cmd_" + std::to_string(::getpid()));
-  const int rc = std::system((cmd + " > " + capture + " 2>&1").c_str());
-  std::ifstream in(capture);
-  std::stringstream s;
-  s << in.rdbuf();
-  if (output) *output = s.str();
-  fs::remove(capture);
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
 std::string Source(const std::string& rel) { return std::string(CIVNAV_SOURCE_DIR) + "/" + rel; }
+
+// displacement-estimator with `config` on the file:// log in_log, writing out_log (and results).
+std::string EstimatorCmd(const std::string& config, const std::string& in_log,
+                         const std::string& out_log, const std::string& results = "") {
+  return std::string(ESTIMATOR_EXE) + " --config " + config + " --in 'file://" + in_log +
+         "?speed=0' --out 'file://" + out_log + "?mode=w'" +
+         (results.empty() ? "" : " --results " + results);
+}
 
 // civnav-sim from d/scenario.ini into d/sim.lcmlog.
 std::string SimCmd(const Dir& d) {
   return std::string(SIM_EXE) + " --config " + (d / "scenario.ini") + " --out 'file://" +
          (d / "sim.lcmlog") + "?mode=w'";
 }
-
-void WriteFile(const std::string& p, const std::string& text) { std::ofstream(p) << text; }
 
 // A short scenario: 3 modules, 20 s at 10 Hz, the paper's noise, screens split across hosts.
 void WriteScenario(const Dir& d, bool split) {
@@ -74,8 +60,8 @@ void WriteScenario(const Dir& d, bool split) {
   const std::string six = "[module_6]\ndistance_meter = true\n";
   const auto pos6 = text.find(six);
   if (pos6 != std::string::npos) text.erase(pos6, six.size());
-  WriteFile(d / "est.ini", text);
-  WriteFile(d / "scenario.ini", std::string("[scenario]\nestimator_config = est.ini\n"
+  WriteText(d / "est.ini", text);
+  WriteText(d / "scenario.ini", std::string("[scenario]\nestimator_config = est.ini\n"
                                             "duration_s = 20\nrate_hz = 10\nseed = 11\n"
                                             "noise = uniform\nnoise_m = 0.001\nsplit_screens = ") +
                                     (split ? "true" : "false") +
@@ -86,9 +72,7 @@ void WriteScenario(const Dir& d, bool split) {
 // displacement-estimator from d/est.ini over d/sim.lcmlog into d/est.lcmlog and d/res; then
 // civnav-eval into d/eval.
 std::string EstimatorCmd(const Dir& d) {
-  return std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
-         (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
-         "?mode=w' --results " + (d / "res");
+  return EstimatorCmd(d / "est.ini", d / "sim.lcmlog", d / "est.lcmlog", d / "res");
 }
 std::string EvalCmd(const Dir& d) {
   return std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " + (d / "est.lcmlog") +
@@ -120,18 +104,15 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
     EXPECT_TRUE(fs::exists(d / f)) << f;
   }
   // Renamed channels: the estimator's [channels], and civnav-eval --channels with the same names.
-  WriteFile(d / "renamed.ini", "[channels]\ndisplacement = MY_SOLVES\n");
-  WriteFile(d / "est_renamed.ini", [&] {
+  WriteText(d / "renamed.ini", "[channels]\ndisplacement = MY_SOLVES\n");
+  WriteText(d / "est_renamed.ini", [&] {
     std::ifstream in(d / "est.ini");
     std::stringstream t;
     t << in.rdbuf() << "\n[channels]\ndisplacement = MY_SOLVES\n";
     return t.str();
   }());
-  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est_renamed.ini") +
-                       " --in 'file://" + (d / "sim.lcmlog") + "?speed=0' --out 'file://" +
-                       (d / "renamed.lcmlog") + "?mode=w'",
-                   &out),
-            0)
+  ASSERT_EQ(
+      RunCmd(EstimatorCmd(d / "est_renamed.ini", d / "sim.lcmlog", d / "renamed.lcmlog"), &out), 0)
       << out;
   ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
                        (d / "renamed.lcmlog") + " --results " + (d / "eval2") + " --channels " +
@@ -140,7 +121,7 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
             0)
       << out;
   EXPECT_NE(out.find("603 solves"), std::string::npos) << out;
-  WriteFile(d / "typo.ini", "[channels]\ndisplacment = MY_SOLVES\n");
+  WriteText(d / "typo.ini", "[channels]\ndisplacment = MY_SOLVES\n");
   EXPECT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "sim.lcmlog") + " --run " +
                        (d / "renamed.lcmlog") + " --results " + (d / "eval3") + " --channels " +
                        (d / "typo.ini"),
@@ -207,15 +188,13 @@ TEST(Programs, ScreenCameraImagesThroughTheEstimator) {
   text.replace(text.find("duration_s = 20"), 15, "duration_s = 2 ");
   text.replace(text.find("estimator_config = displacement_paper.ini"), 41,
                "estimator_config = " + Source("config/displacement_paper.ini"));
-  WriteFile(d / "scenario.ini", text);
+  WriteText(d / "scenario.ini", text);
   std::string out;
   ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
-  ASSERT_EQ(
-      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
-                 " --in 'file://" + (d / "sim.lcmlog") + "?speed=0' --out 'file://" +
-                 (d / "est.lcmlog") + "?mode=w'",
-             &out),
-      0)
+  ASSERT_EQ(RunCmd(EstimatorCmd(Source("config/displacement_paper.ini"), d / "sim.lcmlog",
+                                d / "est.lcmlog"),
+                   &out),
+            0)
       << out;
   // 21 epochs, two images each; every frame solved (21 solves, 21 EKF, 21 chains), none rejected.
   EXPECT_NE(out.find("displacement-estimator: in 42, out 63, rejected 0"), std::string::npos)
@@ -239,18 +218,15 @@ TEST(Programs, ModulesWithTheirOwnDistanceAndDistanceMeter) {
   text +=
       "\n[distance_meter]\nenabled = false\norigin_m = 0 0 0\ndirection = 0 0 1\n"
       "[module_1]\nnominal_distance_m = 80\ndistance_meter = true\n";
-  WriteFile(d / "est.ini", text);
-  WriteFile(d / "scenario.ini",
+  WriteText(d / "est.ini", text);
+  WriteText(d / "scenario.ini",
             "[scenario]\nestimator_config = est.ini\nduration_s = 5\nrate_hz = 10\nseed = 4\n"
             "noise = uniform\nnoise_m = 0.001\nrange_noise_m = 0.001\n"
             "[motion]\nbase = 0.1 1.02 100.3 0.001 0.002 0.003\n");
   std::string out;
   ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
-  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
-                       (d / "sim.lcmlog") + "?speed=0' --out 'file://" + (d / "o.lcmlog") +
-                       "?mode=w' --results " + (d / "res"),
-                   &out),
-            0)
+  ASSERT_EQ(
+      RunCmd(EstimatorCmd((d / "est.ini"), d / "sim.lcmlog", d / "o.lcmlog", d / "res"), &out), 0)
       << out;
   civnav::CsvReader poses(d / "res/poses.csv");
   std::vector<std::string> f;
@@ -294,12 +270,10 @@ TEST(Programs, EkfRestartsAfterAJumpItCannotFollow) {
     }
   }
   std::string out;
-  ASSERT_EQ(
-      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
-                 " --in 'file://" + (d / "jump.lcmlog") + "?speed=0' --out 'file://" +
-                 (d / "o.lcmlog") + "?mode=w' --results " + (d / "res"),
-             &out),
-      0)
+  ASSERT_EQ(RunCmd(EstimatorCmd(Source("config/displacement_paper.ini"), d / "jump.lcmlog",
+                                d / "o.lcmlog", d / "res"),
+                   &out),
+            0)
       << out;
   EXPECT_NE(out.find("EKF re-initialised from the solve"), std::string::npos) << out;
   civnav::CsvReader tracks(d / "res/tracks.csv");
@@ -367,11 +341,8 @@ TEST(Programs, BadMessagesAreCountedAndTheLogIsProcessedToItsEnd) {
       Append(&outlog, ev->channel, b);  // the original always follows: nothing is lost
     }
   }
-  ASSERT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "est.ini") + " --in 'file://" +
-                       (d / "bad.lcmlog") + "?speed=0' --out 'file://" + (d / "est.lcmlog") +
-                       "?mode=w' --results " + (d / "res"),
-                   &out),
-            0)
+  ASSERT_EQ(
+      RunCmd(EstimatorCmd((d / "est.ini"), d / "bad.lcmlog", d / "est.lcmlog", d / "res"), &out), 0)
       << out;
   const int spoiled = spoiled_corrupt + spoiled_truncated + spoiled_nan + spoiled_sigma;
   const int total = good + 2 * spoiled;  // every original, plus its spoiled copy
@@ -436,7 +407,7 @@ TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
     const auto pos = t.find(c.from);
     ASSERT_NE(pos, std::string::npos) << c.from;
     t.replace(pos, c.from.size(), c.to);
-    WriteFile(d / "c.ini", t);
+    WriteText(d / "c.ini", t);
     EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + (d / "c.ini") +
                          " --in 'file:///nonexistent?speed=0' --out 'file://" + (d / "o.lcmlog") +
                          "?mode=w' --results " + (d / "res"),
@@ -454,7 +425,7 @@ TEST(Programs, ConfigurationMistakesStopAtStartNamingFileSectionKey) {
 
 TEST(Programs, ImportSpotsReportsBadRowsAndRestamps) {
   Dir d("import");
-  WriteFile(d / "spots.csv",
+  WriteText(d / "spots.csv",
             "utime,module,screen,laser,u_m,v_m\n"
             "1000,0,A,0,0.1,-0.02\n"
             "1000,0,A,1,0.1,-0.12\n"
@@ -524,12 +495,10 @@ TEST(Programs, ALatePartIsCountedNotDropped) {
     write(t0 + 2003000, "cam_b", Screens::kOnlyB);  // in time: pairs with A(t0 + 2 s)
   }
   std::string out;
-  ASSERT_EQ(
-      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
-                 " --in 'file://" + (d / "spots.lcmlog") + "?speed=0' --out 'file://" +
-                 (d / "o.lcmlog") + "?mode=w' --results " + (d / "res"),
-             &out),
-      0)
+  ASSERT_EQ(RunCmd(EstimatorCmd(Source("config/displacement_paper.ini"), d / "spots.lcmlog",
+                                d / "o.lcmlog", d / "res"),
+                   &out),
+            0)
       << out;
   // 3 solves, 3 chains, 1 EKF state (the partial frames are rank deficient: no EKF start).
   EXPECT_NE(out.find("in 6, out 7, rejected 2 (late_part 2)"), std::string::npos) << out;
@@ -551,7 +520,7 @@ TEST(Programs, ZMovesAlongTheBeamsOnlyTheMeterFollowsIt) {
     std::ifstream in(d / "scenario.ini");
     std::stringstream t;
     t << in.rdbuf() << "z_drift_m_per_s = 0.001\nz_amplitude_m = 0.01\nz_period_s = 20\n";
-    WriteFile(d / "scenario.ini", t.str());
+    WriteText(d / "scenario.ini", t.str());
   }
   std::string out;
   ASSERT_EQ(RunCmd(SimCmd(d), &out), 0) << out;
@@ -669,11 +638,7 @@ class ImportedSpots : public ::testing::Test {
         << out;
     EXPECT_NE(out.find("messages 200, skipped 0, restamped 0"), std::string::npos) << out;
     fs::remove_all(d / "res");
-    EXPECT_EQ(RunCmd(std::string(ESTIMATOR_EXE) + " --config " + config + " --in 'file://" +
-                         (d / "s.lcmlog") + "?speed=0' --out 'file://" + (d / "o.lcmlog") +
-                         "?mode=w' --results " + (d / "res"),
-                     &out),
-              0)
+    EXPECT_EQ(RunCmd(EstimatorCmd(config, d / "s.lcmlog", d / "o.lcmlog", d / "res"), &out), 0)
         << out;
     civnav::CsvReader poses(d / "res/poses.csv");
     std::vector<std::string> f;
@@ -708,7 +673,7 @@ class ImportedSpots : public ::testing::Test {
     const auto pos = text.find(key);
     EXPECT_NE(pos, std::string::npos);
     text.replace(pos, key.size(), "spot_sigma_m = " + sigma);
-    WriteFile(d / ("paper_" + sigma + ".ini"), text);
+    WriteText(d / ("paper_" + sigma + ".ini"), text);
     return d / ("paper_" + sigma + ".ini");
   }
 
@@ -744,7 +709,7 @@ TEST_F(ImportedSpots, NeesWithASigmaColumnOverridesTheConfig) {
   RecordProperty("mean_nees", std::to_string(nees));
   ExpectConsistent(nees, usable);
   // A bad sigma is a reported row, not a silent default.
-  WriteFile(d / "bad.csv",
+  WriteText(d / "bad.csv",
             "utime,module,screen,laser,u_m,v_m,sigma_m\n"
             "1000,0,A,0,0.1,-0.02,0.0005\n1000,0,A,1,0.1,-0.12,-1\n1000,0,B,0,-0.1,-0.02,\n"
             "1000,0,B,1,-0.1,-0.12,nan\n");
@@ -781,12 +746,10 @@ TEST_F(ImportedSpots, OneBadCoordinateIsNeverReportedAsAGoodDisplacement) {
              &out),
       0)
       << out;
-  ASSERT_EQ(
-      RunCmd(std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
-                 " --in 'file://" + (d / "s.lcmlog") + "?speed=0' --out 'file://" +
-                 (d / "o.lcmlog") + "?mode=w' --results " + (d / "res"),
-             &out),
-      0)
+  ASSERT_EQ(RunCmd(EstimatorCmd(Source("config/displacement_paper.ini"), d / "s.lcmlog",
+                                d / "o.lcmlog", d / "res"),
+                   &out),
+            0)
       << out;
   const int bad_frames = kFrames / 10;
   EXPECT_NE(out.find("counted (ekf_gated_spot " + std::to_string(bad_frames) +
@@ -860,7 +823,7 @@ TEST(Programs, LiveUdpMulticastInsidePrivateNamespace) {
     GTEST_SKIP() << "network namespaces unavailable here (unshare -n or ip failed): " << out;
   }
   Dir d("udpm");
-  WriteFile(
+  WriteText(
       d / "spots.csv",
       "utime,module,screen,laser,u_m,v_m\n"
       "1000,0,A,0,0.1,-0.02\n1000,0,A,1,0.1,-0.12\n1000,0,B,0,-0.1,-0.02\n1000,0,B,1,-0.1,-0.12\n"
@@ -872,7 +835,7 @@ TEST(Programs, LiveUdpMulticastInsidePrivateNamespace) {
       " --in '" + url + "' --out '" + url + "' --results " + (d / "res") + " > " + (d / "est.out") +
       " 2>&1 & pid=$!; sleep 1; " + IMPORT_EXE + " spots " + (d / "spots.csv") + " --out '" + url +
       "'; sleep 1; kill -INT $pid; wait $pid";
-  WriteFile(d / "live.sh", script);
+  WriteText(d / "live.sh", script);
   ASSERT_EQ(RunCmd("unshare -n bash " + (d / "live.sh"), &out), 0) << out;
   std::ifstream est(d / "est.out");
   std::stringstream s;
