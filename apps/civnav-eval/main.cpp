@@ -22,6 +22,7 @@
 
 #include "civnav/convert/displacement.h"
 #include "civnav/core/csv.h"
+#include "civnav/core/time.h"
 #include "civnav/eval/scoring.h"
 #include "civnav/plot/plot.h"
 #include "civnav/runtime/program.h"
@@ -227,7 +228,7 @@ void PlotErrors(const ErrorStats& a, const ErrorStats* b, const std::string& tit
 }
 
 int Run(const std::string& truth_path, const std::string& run_path, const std::string& out,
-        const Channels& ch) {
+        const Channels& ch, std::string* summary_line) {
   Logs logs;
   uint64_t bad = 0;
   Read(truth_path, true, ch, &logs, &bad);
@@ -335,8 +336,11 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
                (fs::path(out) / "chain_end_station.png").string());
     md << "![chain sigma](chain_sigma.png)\n\n![end station](chain_end_station.png)\n";
   }
-  std::cout << "civnav-eval: " << solve_all.n() << " solves, " << ekf_all.n() << " EKF states, "
-            << logs.chain.size() << " chain stations scored; report " << out << "/report.md\n";
+  *summary_line = "civnav-eval: " + std::to_string(solve_all.n()) + " solves, " +
+                  std::to_string(ekf_all.n()) + " EKF states, " +
+                  std::to_string(logs.chain.size()) + " chain stations scored; report " + out +
+                  "/report.md";
+  std::cout << *summary_line << "\n";
   return 0;
 }
 
@@ -390,13 +394,28 @@ int main(int argc, char** argv) {
     std::cerr << "civnav-eval: cannot create results folder '" << results << "'\n";
     return 2;
   }
+  // provenance.ini, as every program's --results folder has (the channels file, if any, as its
+  // configuration).
+  civnav::runtime::ProgramSpec spec;
+  spec.name = "civnav-eval";
+  civnav::runtime::Options options;
+  options.config_path = channels;
+  options.command_line.assign(argv, argv + argc);
+  const std::string start_utc = civnav::UtimeToIso8601(civnav::NowUtime());
+  std::string summary, error;
+  int status = 0;
   try {
-    return Run(truth, run, results, LoadChannels(channels));
+    status = Run(truth, run, results, LoadChannels(channels), &summary);
   } catch (const civnav::ConfigError& e) {
-    std::cerr << "civnav-eval: configuration error: " << e.what() << "\n";
-    return 2;
+    error = std::string("configuration error: ") + e.what();
+    status = 2;
   } catch (const std::exception& e) {
-    std::cerr << "civnav-eval: " << e.what() << "\n";
-    return 1;
+    error = e.what();
+    status = 1;
   }
+  if (!error.empty()) std::cerr << "civnav-eval: " << error << "\n";
+  std::ofstream(fs::path(results) / "provenance.ini") << civnav::runtime::ProvenanceText(
+      spec, options, nullptr, start_utc, civnav::UtimeToIso8601(civnav::NowUtime()), status,
+      summary, error);
+  return status;
 }

@@ -103,6 +103,15 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
         "res/module0.png", "eval/report.md", "eval/errors_module0.png", "eval/chain_sigma.png"}) {
     EXPECT_TRUE(fs::exists(d / f)) << f;
   }
+  // civnav-eval's results folder has its provenance too, with the summary line it printed.
+  const std::string provenance = ReadText(d / "eval/provenance.ini");
+  EXPECT_NE(provenance.find("program = civnav-eval\n"), std::string::npos) << provenance;
+  EXPECT_NE(provenance.find("exit_status = 0\n"), std::string::npos) << provenance;
+  EXPECT_NE(provenance.find("summary = civnav-eval: "), std::string::npos) << provenance;
+  EXPECT_NE(out.find(provenance.substr(provenance.find("summary = ") + 10,
+                                       provenance.find(" scored") - provenance.find("summary = "))),
+            std::string::npos)
+      << out;
   // Renamed channels: the estimator's [channels], and civnav-eval --channels with the same names.
   WriteText(d / "renamed.ini", "[channels]\ndisplacement = MY_SOLVES\n");
   WriteText(d / "est_renamed.ini", [&] {
