@@ -1,5 +1,7 @@
 #include "estimator_node.h"
 
+#include <time.h>
+
 #include <cmath>
 #include <filesystem>
 
@@ -64,6 +66,13 @@ std::vector<displacement::FrameComponents> FrameComponentsOf(
 std::string SpotName(const displacement::Spot& spot) {
   return "spot of laser " + std::to_string(spot.laser) + " on screen " +
          (spot.screen == displacement::Screen::kA ? "A" : "B");
+}
+
+// CPU time of the calling thread (seconds): what solving costs, whatever else the machine does.
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 }  // namespace
@@ -237,7 +246,10 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   // The first solve of each module starts from the configured start: its iterates are the
   // paper's Figure 6 (convergence.csv, convergence.png).
   const bool trace = convergence_csv_ && !traced_[frame.module];
+  const double cpu0 = ThreadCpuSeconds();
   const auto step = m.Process(frame.observation, frame.utime, trace ? &trace_ : nullptr);
+  solve_cpu_s_ += ThreadCpuSeconds() - cpu0;
+  ++frames_;
   if (!step.finite) {  // the solver never does this; nothing NaN leaves
     ctx.Count("nan_result", where + ": non-finite solve");
     return;
@@ -359,6 +371,9 @@ void EstimatorNode::Finish(runtime::Context& ctx) {
   if (displacement_csv_) displacement_csv_->Flush();
   if (convergence_csv_) convergence_csv_->Flush();
   if (!options_.results_dir.empty()) WritePlots();
+  // The summary line's own fields: frames solved and the CPU time of solving and tracking them.
+  ctx.SetSummaryField("frames", std::to_string(frames_));
+  ctx.SetSummaryField("solve_cpu_s", solve_cpu_s_);
 }
 
 void EstimatorNode::WritePlots() const {

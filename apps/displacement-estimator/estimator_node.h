@@ -2,6 +2,7 @@
 // solves, EKF tracks and the chain out, and the result files.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <optional>
@@ -65,6 +66,8 @@ class EstimatorNode : public runtime::Node {
   std::vector<displacement::Vector6> trace_;
   std::vector<displacement::Vector6> first_trace_;  // module 0's, for convergence.png
   int64_t first_utime_ = -1;
+  uint64_t frames_ = 0;       // frames solved
+  double solve_cpu_s_ = 0.0;  // thread CPU time in ModuleTracker::Process (summary field)
   std::vector<PlotSeries> solve_plot_, track_plot_;  // per module: x, y, psi
   PlotSeries station_plot_;                          // last station: dx dy dz (mm)
 };

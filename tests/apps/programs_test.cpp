@@ -97,6 +97,11 @@ TEST(Programs, SimEstimatorEvalThroughLogs) {
   // 201 epochs x 3 modules, each split into two messages; 603 solves + 603 EKF + 201 chains out.
   EXPECT_NE(out.find("displacement-estimator: in 1206, out 1407, rejected 0"), std::string::npos)
       << out;
+  // The node's own summary fields: frames solved and the CPU time they took.
+  EXPECT_NE(out.find(", frames=603, solve_cpu_s="), std::string::npos) << out;
+  const double cpu = std::stod(out.substr(out.find("solve_cpu_s=") + 12));
+  EXPECT_GT(cpu, 0.0);
+  EXPECT_LT(cpu, 60.0);
   ASSERT_EQ(RunCmd(EvalCmd(d), &out), 0) << out;
   for (const char* f :
        {"res/poses.csv", "res/tracks.csv", "res/chain.csv", "res/displacement.csv",
