@@ -1,0 +1,1 @@
+#include "civnav/features/config_io.h"

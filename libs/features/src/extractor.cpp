@@ -1,0 +1,328 @@
+#include "civnav/features/extractor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "civnav/core/chi2.h"
+
+namespace civnav::features {
+namespace {
+
+Eigen::Vector2d Pos(const ProfilePoint& p) { return {p.x_m, p.z_m}; }
+
+// A piece of a run: valid-point positions [lo, hi] (indices into the run's valid list).
+struct Piece {
+  int lo = 0, hi = 0;
+};
+
+// The direction of `line` leaving `corner` towards `towards`, as theta = atan2(z, x).
+double LeavingAngle(const Line& line, const Eigen::Vector2d& corner,
+                    const Eigen::Vector2d& towards) {
+  Eigen::Vector2d t = line.Direction();
+  if (t.dot(towards - corner) < 0) t = -t;
+  return std::atan2(t.y(), t.x());
+}
+
+}  // namespace
+
+const char* ToString(SkipReason r) {
+  switch (r) {
+    case SkipReason::kNone:
+      return "none";
+    case SkipReason::kUnsortedColumns:
+      return "unsorted columns";
+    case SkipReason::kNonFinite:
+      return "non-finite point";
+    case SkipReason::kAllInvalid:
+      return "all points invalid";
+    case SkipReason::kTooFewPoints:
+      return "too few points";
+  }
+  return "unknown";
+}
+
+bool ExtractorOptions::IsValid(std::string* error) const {
+  std::ostringstream m;
+  auto finite_nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (!(breakpoint_lambda_rad > 0 && breakpoint_lambda_rad < M_PI / 2)) {
+    m << "ExtractorOptions::breakpoint_lambda_rad = " << breakpoint_lambda_rad
+      << ", must be in (0, pi/2)";
+  } else if (!finite_nonneg(breakpoint_sigma_factor)) {
+    m << "ExtractorOptions::breakpoint_sigma_factor = " << breakpoint_sigma_factor
+      << ", must be finite and >= 0";
+  } else if (!finite_nonneg(split_c)) {
+    m << "ExtractorOptions::split_c = " << split_c << ", must be finite and >= 0";
+  } else if (!finite_nonneg(split_floor_m)) {
+    m << "ExtractorOptions::split_floor_m = " << split_floor_m << ", must be finite and >= 0";
+  } else if (split_c == 0 && split_floor_m == 0) {
+    m << "ExtractorOptions::split_c and split_floor_m are both 0 (a zero split threshold)";
+  } else if (min_segment_points < 2) {
+    m << "ExtractorOptions::min_segment_points = " << min_segment_points << ", must be >= 2";
+  } else if (!(merge_probability == 0 || (merge_probability > 0 && merge_probability < 1))) {
+    m << "ExtractorOptions::merge_probability = " << merge_probability
+      << ", must be in (0, 1) (or 0, which disables merging)";
+  } else if (fit_iterations < 0 || fit_iterations > 100) {
+    m << "ExtractorOptions::fit_iterations = " << fit_iterations << ", must be in [0, 100]";
+  } else if (!(min_corner_angle_rad > 0 && min_corner_angle_rad < M_PI / 2)) {
+    m << "ExtractorOptions::min_corner_angle_rad = " << min_corner_angle_rad
+      << ", must be in (0, pi/2)";
+  } else if (!finite_nonneg(min_arm_length_m)) {
+    m << "ExtractorOptions::min_arm_length_m = " << min_arm_length_m << ", must be finite and >= 0";
+  } else if (!(std::isfinite(max_corner_gap_m) && max_corner_gap_m > 0)) {
+    m << "ExtractorOptions::max_corner_gap_m = " << max_corner_gap_m << ", must be finite and > 0";
+  } else {
+    return true;
+  }
+  if (error) *error = m.str();
+  return false;
+}
+
+std::string ExtractorSummary::BriefReport() const {
+  std::ostringstream m;
+  m << "profiles " << profiles << ", processed " << processed << ", skipped " << Skipped()
+    << " (unsorted columns " << unsorted_columns << ", non-finite " << non_finite
+    << ", all invalid " << all_invalid << ", too few points " << too_few_points << "); breakpoints "
+    << breakpoints << ", segments " << segments << ", corners " << corners << " (occlusion "
+    << occlusion_corners << ")";
+  return m.str();
+}
+
+Extractor::Extractor(const ExtractorOptions& options, const NoiseModel& noise)
+    : options_(options), noise_(noise) {
+  std::string error;
+  if (!options_.IsValid(&error))
+    throw std::invalid_argument("features::Extractor: invalid options: " + error);
+  if (!noise_.IsValid(&error))
+    throw std::invalid_argument("features::Extractor: invalid noise model: " + error);
+  if (options_.merge_probability > 0)
+    merge_threshold_ = ChiSquareQuantile(options_.merge_probability, 2);
+}
+
+SkipReason Extractor::Check(const std::vector<ProfilePoint>& profile) const {
+  for (size_t i = 1; i < profile.size(); ++i)
+    if (profile[i].column <= profile[i - 1].column) return SkipReason::kUnsortedColumns;
+  int valid = 0;
+  const bool sl = noise_.kind == NoiseModel::Kind::kStructuredLight;
+  for (const ProfilePoint& p : profile) {
+    if (!p.valid) continue;
+    ++valid;
+    if (!std::isfinite(p.x_m) || !std::isfinite(p.z_m)) return SkipReason::kNonFinite;
+    if (sl && !(std::isfinite(p.resolution_m) && p.resolution_m > 0)) return SkipReason::kNonFinite;
+  }
+  if (!profile.empty() && valid == 0) return SkipReason::kAllInvalid;
+  if (valid < options_.min_segment_points) return SkipReason::kTooFewPoints;
+  return SkipReason::kNone;
+}
+
+Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
+  Features f;
+  ++summary_.profiles;
+  f.skipped = Check(profile);
+  switch (f.skipped) {
+    case SkipReason::kNone:
+      break;
+    case SkipReason::kUnsortedColumns:
+      ++summary_.unsorted_columns;
+      return f;
+    case SkipReason::kNonFinite:
+      ++summary_.non_finite;
+      return f;
+    case SkipReason::kAllInvalid:
+      ++summary_.all_invalid;
+      return f;
+    case SkipReason::kTooFewPoints:
+      ++summary_.too_few_points;
+      return f;
+  }
+  ++summary_.processed;
+  const ExtractorOptions& o = options_;
+
+  // Valid points, their positions, sigmas, covariances.
+  std::vector<int> idx;
+  for (size_t i = 0; i < profile.size(); ++i)
+    if (profile[i].valid) idx.push_back(static_cast<int>(i));
+  const int n = static_cast<int>(idx.size());
+  std::vector<Eigen::Vector2d> pos(n);
+  std::vector<Eigen::Matrix2d> cov(n);
+  std::vector<double> sigma(n), tau(n);
+  const Eigen::Vector2d origin = noise_.Origin();
+  for (int k = 0; k < n; ++k) {
+    const ProfilePoint& p = profile[idx[k]];
+    pos[k] = Pos(p);
+    cov[k] = noise_.Covariance(p);
+    sigma[k] = noise_.Sigma(p);
+    tau[k] = std::max(o.split_c * sigma[k], o.split_floor_m);
+  }
+
+  // 1. Breakpoints: runs [run_lo, run_hi] of valid positions.
+  std::vector<Piece> runs;
+  int run_lo = 0;
+  for (int k = 1; k < n; ++k) {
+    const Eigen::Vector2d a = pos[k - 1] - origin, b = pos[k] - origin;
+    const double dphi = std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b));
+    bool jump = dphi >= o.breakpoint_lambda_rad;
+    if (!jump) {
+      const double dmax = a.norm() * std::sin(dphi) / std::sin(o.breakpoint_lambda_rad - dphi) +
+                          o.breakpoint_sigma_factor * std::hypot(sigma[k - 1], sigma[k]);
+      jump = (pos[k] - pos[k - 1]).norm() > dmax;
+    }
+    if (jump) {
+      f.breakpoints.push_back({idx[k - 1], idx[k], a.norm() <= b.norm()});
+      runs.push_back({run_lo, k - 1});
+      run_lo = k;
+    }
+  }
+  runs.push_back({run_lo, n - 1});
+
+  auto fit = [&](int lo, int hi) {
+    Segment s;
+    std::vector<Eigen::Vector2d> p(pos.begin() + lo, pos.begin() + hi + 1);
+    std::vector<Eigen::Matrix2d> c(cov.begin() + lo, cov.begin() + hi + 1);
+    s.line = FitLine(p, c, o.fit_iterations);
+    s.first = idx[lo];
+    s.last = idx[hi];
+    s.points = hi - lo + 1;
+    s.start = s.line.Project(pos[lo]);
+    s.end = s.line.Project(pos[hi]);
+    return s;
+  };
+
+  // Per run: pieces (valid positions), segments; runs_segments[r] = [first, end) in f.segments.
+  std::vector<std::pair<int, int>> run_segments;
+  std::vector<std::pair<int, int>> seg_range;  // valid positions of each segment
+  for (const Piece& run : runs) {
+    // 2. Iterative end-point fit; split points are shared while splitting.
+    std::vector<int> cuts{run.lo, run.hi};
+    std::vector<Piece> stack{{run.lo, run.hi}};
+    while (!stack.empty()) {
+      const Piece pc = stack.back();
+      stack.pop_back();
+      if (pc.hi - pc.lo < 2) continue;
+      const Eigen::Vector2d a = pos[pc.lo], d = pos[pc.hi] - pos[pc.lo];
+      const double len = d.norm();
+      if (len <= 0) continue;
+      const Eigen::Vector2d nrm(-d.y() / len, d.x() / len);
+      int best = -1;
+      double best_ratio = 1.0;
+      for (int k = pc.lo + 1; k < pc.hi; ++k) {
+        const double ratio = std::abs(nrm.dot(pos[k] - a)) / tau[k];
+        if (ratio > best_ratio) {
+          best_ratio = ratio;
+          best = k;
+        }
+      }
+      if (best < 0) continue;
+      cuts.push_back(best);
+      stack.push_back({pc.lo, best});
+      stack.push_back({best, pc.hi});
+    }
+    std::sort(cuts.begin(), cuts.end());
+    // Final pieces without their inner split points; short ones dropped.
+    std::vector<Piece> pieces;
+    for (size_t c = 0; c + 1 < cuts.size(); ++c) {
+      const int lo = c == 0 ? cuts[c] : cuts[c] + 1;
+      const int hi = c + 2 == cuts.size() ? cuts[c + 1] : cuts[c + 1] - 1;
+      if (hi - lo + 1 >= o.min_segment_points) pieces.push_back({lo, hi});
+    }
+    std::vector<Segment> segs;
+    for (const Piece& pc : pieces) segs.push_back(fit(pc.lo, pc.hi));
+    // 3. Merge the most similar adjacent pair while one passes the test.
+    while (merge_threshold_ > 0 && segs.size() > 1) {
+      size_t best = 0;
+      double best_chi2 = std::numeric_limits<double>::infinity();
+      for (size_t s = 0; s + 1 < segs.size(); ++s) {
+        const double chi2 = SameLineChi2(segs[s].line, segs[s + 1].line);
+        if (chi2 < best_chi2) {
+          best_chi2 = chi2;
+          best = s;
+        }
+      }
+      if (!(best_chi2 < merge_threshold_)) break;
+      pieces[best].hi = pieces[best + 1].hi;
+      pieces.erase(pieces.begin() + best + 1);
+      segs.erase(segs.begin() + best + 1);
+      segs[best] = fit(pieces[best].lo, pieces[best].hi);
+    }
+    const int first = static_cast<int>(f.segments.size());
+    for (size_t s = 0; s < segs.size(); ++s) {
+      f.segments.push_back(segs[s]);
+      seg_range.push_back({pieces[s].lo, pieces[s].hi});
+    }
+    run_segments.push_back({first, static_cast<int>(f.segments.size())});
+  }
+
+  // 4. Corners, in column order: occlusion corners at run starts, intersections inside runs,
+  // occlusion corners at run ends.
+  const double sin_min = std::sin(o.min_corner_angle_rad);
+  for (size_t r = 0; r < runs.size(); ++r) {
+    const auto [s0, s1] = run_segments[r];
+    // The jump before this run, near side after it (this run's first point).
+    if (o.occlusion_corners && r > 0 && !f.breakpoints[r - 1].near_before && s1 > s0 &&
+        seg_range[s0].first == runs[r].lo && f.segments[s0].Length() >= o.min_arm_length_m) {
+      const Segment& s = f.segments[s0];
+      Corner c;
+      c.kind = Corner::kOcclusion;
+      c.position = pos[runs[r].lo];
+      c.wild1 = true;
+      c.theta2_rad = LeavingAngle(s.line, c.position, s.end);
+      c.segment2 = s0;
+      c.covariance.topLeftCorner<2, 2>() = cov[runs[r].lo];
+      c.covariance(3, 3) = s.line.covariance(0, 0);
+      f.corners.push_back(c);
+    }
+    for (int s = s0; s + 1 < s1; ++s) {
+      const Segment& a = f.segments[s];
+      const Segment& b = f.segments[s + 1];
+      if (std::abs(std::sin(a.line.alpha_rad - b.line.alpha_rad)) <= sin_min) continue;
+      if (a.Length() < o.min_arm_length_m || b.Length() < o.min_arm_length_m) continue;
+      Eigen::Vector2d p;
+      Eigen::Matrix<double, 2, 4> jp;
+      if (!Intersect(a.line, b.line, &p, &jp)) continue;
+      if ((p - a.end).norm() > o.max_corner_gap_m || (p - b.start).norm() > o.max_corner_gap_m)
+        continue;
+      Corner c;
+      c.position = p;
+      c.theta1_rad = LeavingAngle(a.line, p, a.start);
+      c.theta2_rad = LeavingAngle(b.line, p, b.end);
+      c.segment1 = s;
+      c.segment2 = s + 1;
+      // (x, z, theta1, theta2) from (alpha1, rho1, alpha2, rho2): theta_i = alpha_i +- pi/2.
+      Eigen::Matrix4d j = Eigen::Matrix4d::Zero();
+      j.topRows<2>() = jp;
+      j(2, 0) = 1;
+      j(3, 2) = 1;
+      Eigen::Matrix4d in = Eigen::Matrix4d::Zero();
+      in.topLeftCorner<2, 2>() = a.line.covariance;
+      in.bottomRightCorner<2, 2>() = b.line.covariance;
+      c.covariance = j * in * j.transpose();
+      f.corners.push_back(c);
+    }
+    // The jump after this run, near side before it (this run's last point).
+    if (o.occlusion_corners && r + 1 < runs.size() && f.breakpoints[r].near_before && s1 > s0 &&
+        seg_range[s1 - 1].second == runs[r].hi &&
+        f.segments[s1 - 1].Length() >= o.min_arm_length_m) {
+      const Segment& s = f.segments[s1 - 1];
+      Corner c;
+      c.kind = Corner::kOcclusion;
+      c.position = pos[runs[r].hi];
+      c.wild2 = true;
+      c.theta1_rad = LeavingAngle(s.line, c.position, s.start);
+      c.segment1 = s1 - 1;
+      c.covariance.topLeftCorner<2, 2>() = cov[runs[r].hi];
+      c.covariance(2, 2) = s.line.covariance(0, 0);
+      f.corners.push_back(c);
+    }
+  }
+  summary_.breakpoints += static_cast<int64_t>(f.breakpoints.size());
+  summary_.segments += static_cast<int64_t>(f.segments.size());
+  for (const Corner& c : f.corners) {
+    ++summary_.corners;
+    if (c.kind == Corner::kOcclusion) ++summary_.occlusion_corners;
+  }
+  return f;
+}
+
+}  // namespace civnav::features

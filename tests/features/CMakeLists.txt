@@ -1,0 +1,3 @@
+foreach(t noise line)
+  civnav_add_test(features_${t}_test SOURCES ${t}_test.cpp DEPS civnav::features)
+endforeach()

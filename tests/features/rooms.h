@@ -1,0 +1,120 @@
+// Constructed range profiles for the feature tests: a rectangular room with a box in it, seen
+// from the origin of the profile frame by a lidar or a structured-light model, with seeded noise
+// from the noise model and the true corners (docs/corners.md).
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "civnav/features/extractor.h"
+#include "civnav/features/noise.h"
+
+namespace civnav::features::testing {
+
+struct Wall {
+  Eigen::Vector2d a, b;
+};
+
+// Room x in [-w, w], z up to d (side walls from z = -d), box [bx0, bx1] x [bz0, bz1], bx0 > 0.
+struct Room {
+  double w = 1.5, d = 2.0, bx0 = 0.3, bx1 = 0.6, bz0 = 0.9, bz1 = 1.2;
+  Room Scaled(double s) const { return {w * s, d * s, bx0 * s, bx1 * s, bz0 * s, bz1 * s}; }
+  std::vector<Wall> Walls() const {
+    using V = Eigen::Vector2d;
+    return {{V(w, -d), V(w, d)},        {V(w, d), V(-w, d)},        {V(-w, d), V(-w, -d)},
+            {V(bx0, bz0), V(bx1, bz0)}, {V(bx1, bz0), V(bx1, bz1)}, {V(bx1, bz1), V(bx0, bz1)},
+            {V(bx0, bz1), V(bx0, bz0)}};
+  }
+};
+
+struct TrueCorner {
+  Eigen::Vector2d p;
+  double theta1 = 0, theta2 = 0;
+  bool wild1 = false, wild2 = false;
+};
+
+// The true corners in column order; `x_decreasing`: columns run from +x to -x (the lidar beam
+// convention with angles increasing), else from -x to +x (structured light: u grows with x_p).
+inline std::vector<TrueCorner> TrueCorners(const Room& r, bool x_decreasing) {
+  using V = Eigen::Vector2d;
+  std::vector<TrueCorner> c{{V(r.w, r.d), -M_PI / 2, M_PI, false, false},
+                            {V(r.bx1, r.bz0), 0, M_PI, true, false},
+                            {V(r.bx0, r.bz0), 0, M_PI / 2, false, false},
+                            {V(r.bx0, r.bz1), -M_PI / 2, 0, false, true},
+                            {V(-r.w, r.d), 0, -M_PI / 2, false, false}};
+  if (x_decreasing) return c;
+  std::vector<TrueCorner> m(c.rbegin(), c.rend());
+  for (TrueCorner& t : m) {
+    std::swap(t.theta1, t.theta2);
+    std::swap(t.wild1, t.wild2);
+  }
+  return m;
+}
+
+// The first wall hit by the ray from the origin along unit u; infinity if none.
+inline double Cast(const std::vector<Wall>& walls, const Eigen::Vector2d& u) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Wall& w : walls) {
+    const Eigen::Vector2d e = w.b - w.a;
+    const double den = u.x() * (-e.y()) - u.y() * (-e.x());
+    if (std::abs(den) < 1e-12) continue;
+    // t u = a + s e  ->  [u -e] (t, s) = a
+    const double t = (w.a.x() * (-e.y()) - w.a.y() * (-e.x())) / den;
+    const double s = (u.x() * w.a.y() - u.y() * w.a.x()) / den;
+    if (t > 1e-9 && s >= 0 && s <= 1) best = std::min(best, t);
+  }
+  return best;
+}
+
+// A lidar scan: `beams` beams from -fov/2 to +fov/2 (angle a counter-clockwise from forward),
+// range noise of the model (Gaussian, then quantised); beyond max_range: invalid.
+inline std::vector<ProfilePoint> LidarScan(const Room& room, const NoiseModel& m, uint32_t seed,
+                                           int beams = 361, double fov = M_PI,
+                                           double max_range = 50) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  const auto walls = room.Walls();
+  std::vector<ProfilePoint> out;
+  for (int k = 0; k < beams; ++k) {
+    const double a = -fov / 2 + fov * k / (beams - 1);
+    const double r = Cast(walls, Eigen::Vector2d(-std::sin(a), std::cos(a)));
+    double noisy = r + (m.a_m + m.b * r) * g(rng);
+    if (m.quantisation_m > 0) noisy = m.quantisation_m * std::round(noisy / m.quantisation_m);
+    ProfilePoint p = LidarPoint(noisy, a, k);
+    p.valid = std::isfinite(r) && r <= max_range;
+    if (!p.valid) p.x_m = p.z_m = 0;
+    out.push_back(p);
+  }
+  return out;
+}
+
+// A structured-light profile: column u in [0, columns) looks along x/z = (u - cx)/f from the
+// camera centre at the origin; r(k) = z^2/(f baseline) (the triangulation's metres per pixel);
+// noise sigma_px r(k) along the ray.
+inline std::vector<ProfilePoint> StripeProfile(const Room& room, double sigma_px, uint32_t seed,
+                                               int columns = 640, double f = 600,
+                                               double baseline = 0.1) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  const auto walls = room.Walls();
+  const double cx = 0.5 * (columns - 1);
+  std::vector<ProfilePoint> out;
+  for (int u = 0; u < columns; ++u) {
+    const Eigen::Vector2d ray = Eigen::Vector2d((u - cx) / f, 1.0).normalized();
+    const double t = Cast(walls, ray);
+    const Eigen::Vector2d p = t * ray;
+    ProfilePoint q;
+    q.column = u;
+    q.resolution_m = p.y() * p.y() / (f * baseline);
+    const Eigen::Vector2d noisy = p + sigma_px * q.resolution_m * g(rng) * ray;
+    q.x_m = noisy.x();
+    q.z_m = noisy.y();
+    out.push_back(q);
+  }
+  return out;
+}
+
+}  // namespace civnav::features::testing
