@@ -18,15 +18,21 @@ struct Wall {
   Eigen::Vector2d a, b;
 };
 
-// Room x in [-w, w], z up to d (side walls from z = -d), box [bx0, bx1] x [bz0, bz1], bx0 > 0.
+// Room x in [-w, w], z up to d (side walls from z = -d), and a square pillar turned 45 deg
+// (a diamond) with its front corner at (0, z0) and its side corners at (+-h, z0 + h): the front
+// faces meet the rays at about 45 deg, so the adaptive breakpoint rule does not cut them.
 struct Room {
-  double w = 1.5, d = 2.0, bx0 = 0.3, bx1 = 0.6, bz0 = 0.9, bz1 = 1.2;
-  Room Scaled(double s) const { return {w * s, d * s, bx0 * s, bx1 * s, bz0 * s, bz1 * s}; }
+  double w = 2.0, d = 2.0, z0 = 0.8, h = 0.3;
+  Room Scaled(double s) const { return {w * s, d * s, z0 * s, h * s}; }
   std::vector<Wall> Walls() const {
     using V = Eigen::Vector2d;
-    return {{V(w, -d), V(w, d)},        {V(w, d), V(-w, d)},        {V(-w, d), V(-w, -d)},
-            {V(bx0, bz0), V(bx1, bz0)}, {V(bx1, bz0), V(bx1, bz1)}, {V(bx1, bz1), V(bx0, bz1)},
-            {V(bx0, bz1), V(bx0, bz0)}};
+    return {{V(w, -d), V(w, d)},
+            {V(w, d), V(-w, d)},
+            {V(-w, d), V(-w, -d)},
+            {V(0, z0), V(h, z0 + h)},
+            {V(h, z0 + h), V(0, z0 + 2 * h)},
+            {V(0, z0 + 2 * h), V(-h, z0 + h)},
+            {V(-h, z0 + h), V(0, z0)}};
   }
 };
 
@@ -38,12 +44,13 @@ struct TrueCorner {
 
 // The true corners in column order; `x_decreasing`: columns run from +x to -x (the lidar beam
 // convention with angles increasing), else from -x to +x (structured light: u grows with x_p).
+// Concave room corners, the pillar's convex front corner, and its two occluding side corners.
 inline std::vector<TrueCorner> TrueCorners(const Room& r, bool x_decreasing) {
   using V = Eigen::Vector2d;
   std::vector<TrueCorner> c{{V(r.w, r.d), -M_PI / 2, M_PI, false, false},
-                            {V(r.bx1, r.bz0), 0, M_PI, true, false},
-                            {V(r.bx0, r.bz0), 0, M_PI / 2, false, false},
-                            {V(r.bx0, r.bz1), -M_PI / 2, 0, false, true},
+                            {V(r.h, r.z0 + r.h), 0, -3 * M_PI / 4, true, false},
+                            {V(0, r.z0), M_PI / 4, 3 * M_PI / 4, false, false},
+                            {V(-r.h, r.z0 + r.h), -M_PI / 4, 0, false, true},
                             {V(-r.w, r.d), 0, -M_PI / 2, false, false}};
   if (x_decreasing) return c;
   std::vector<TrueCorner> m(c.rbegin(), c.rend());

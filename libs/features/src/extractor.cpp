@@ -66,6 +66,8 @@ bool ExtractorOptions::IsValid(std::string* error) const {
       << ", must be in (0, 1) (or 0, which disables merging)";
   } else if (fit_iterations < 0 || fit_iterations > 100) {
     m << "ExtractorOptions::fit_iterations = " << fit_iterations << ", must be in [0, 100]";
+  } else if (refine_window < 0) {
+    m << "ExtractorOptions::refine_window = " << refine_window << ", must be >= 0";
   } else if (!(min_corner_angle_rad > 0 && min_corner_angle_rad < M_PI / 2)) {
     m << "ExtractorOptions::min_corner_angle_rad = " << min_corner_angle_rad
       << ", must be in (0, pi/2)";
@@ -245,6 +247,36 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       pieces.erase(pieces.begin() + best + 1);
       segs.erase(segs.begin() + best + 1);
       segs[best] = fit(pieces[best].lo, pieces[best].hi);
+    }
+    // Boundary refinement: the split point of IEPF is the point farthest from a chord, not
+    // necessarily the corner. Each boundary between adjacent pieces moves to the split k (within
+    // refine_window points) that minimises the whitened squared distances of the points between
+    // to their pieces' lines, and both are refitted; no point is dropped there.
+    for (size_t s = 0; s + 1 < segs.size(); ++s) {
+      Piece& a = pieces[s];
+      Piece& b = pieces[s + 1];
+      const int lo = std::max(a.lo + o.min_segment_points - 1, a.hi - o.refine_window);
+      const int hi = std::min(b.hi - o.min_segment_points, b.lo + o.refine_window);
+      if (lo > hi) continue;
+      auto cost = [&](const Line& l, int k) {
+        const Eigen::Vector2d nn = l.Normal();
+        const double d = l.Distance(pos[k]);
+        return d * d / nn.dot(cov[k] * nn);
+      };
+      int best = a.hi;
+      double best_cost = std::numeric_limits<double>::infinity();
+      for (int k = lo; k <= hi; ++k) {
+        double c = 0;
+        for (int i = lo; i <= hi + 1; ++i) c += cost(i <= k ? segs[s].line : segs[s + 1].line, i);
+        if (c < best_cost) {
+          best_cost = c;
+          best = k;
+        }
+      }
+      a.hi = best;
+      b.lo = best + 1;
+      segs[s] = fit(a.lo, a.hi);
+      segs[s + 1] = fit(b.lo, b.hi);
     }
     const int first = static_cast<int>(f.segments.size());
     for (size_t s = 0; s < segs.size(); ++s) {

@@ -16,6 +16,9 @@
 //   3. Merge: adjacent pieces of a run whose lines pass the same-line test
 //      SameLineChi2 < ChiSquareQuantile(merge_probability, 2) are merged (most similar pair
 //      first) and refitted, until no pair passes.
+//   3b. Boundary refinement: each boundary between adjacent segments moves, within
+//      refine_window points, to where the whitened squared distances of the points to their two
+//      lines are least; both segments are refitted.
 //   4. Corners: adjacent segments of a run whose lines meet at an acute angle above
 //      min_corner_angle_rad, both at least min_arm_length_m long, and whose intersection lies
 //      within max_corner_gap_m of both adjacent segment ends: position = intersection.
@@ -45,6 +48,7 @@ struct ExtractorOptions {
   int min_segment_points = 5;        ///< >= 2
   double merge_probability = 0.999;  ///< in (0, 1), or 0: no merging
   int fit_iterations = 3;            ///< TLS reweightings, in [0, 100]
+  int refine_window = 10;            ///< boundary refinement: points each side, >= 0 (0: none)
   double min_corner_angle_rad = 30.0 * M_PI / 180.0;  ///< (0, pi/2)
   double min_arm_length_m = 0.05;                     ///< >= 0
   double max_corner_gap_m = 0.2;                      ///< > 0
