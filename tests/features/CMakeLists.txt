@@ -1,3 +1,3 @@
-foreach(t noise line extractor)
+foreach(t noise line extractor config_io)
   civnav_add_test(features_${t}_test SOURCES ${t}_test.cpp DEPS civnav::features)
 endforeach()
