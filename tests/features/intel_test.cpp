@@ -1,0 +1,195 @@
+// The extractor on the real Intel lab scans (CARMEN log with corrected poses): corners found in
+// a scan are found again in the next scans, after moving them by the corrected relative pose, far
+// more often than as many random profile points are. The log is parsed here (ROBOTLASER1 and
+// VERTEX2 lines only); the importer is a later slice.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "civnav/features/extractor.h"
+
+namespace civnav::features {
+namespace {
+
+struct Scan {
+  std::vector<ProfilePoint> points;
+  double start = 0, step = 0;
+  int beams = 0;
+  Eigen::Vector3d world_T_laser = Eigen::Vector3d::Zero();  // x, y, theta
+};
+
+// The i-th VERTEX2 pose is the corrected robot pose of the i-th ROBOTLASER1 record; the laser's
+// offset from the robot is the record's laser pose in its robot pose's frame.
+std::vector<Scan> ReadIntel(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<Scan> scans;
+  std::vector<Eigen::Vector3d> vertices;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::string tag;
+    s >> tag;
+    if (tag == "VERTEX2") {
+      int id;
+      Eigen::Vector3d v;
+      s >> id >> v.x() >> v.y() >> v.z();
+      vertices.push_back(v);
+    } else if (tag == "ROBOTLASER1") {
+      Scan scan;
+      int type, remission_mode, n;
+      double fov, max_range, accuracy;
+      s >> type >> scan.start >> fov >> scan.step >> max_range >> accuracy >> remission_mode >> n;
+      scan.beams = n;
+      for (int i = 0; i < n; ++i) {
+        double r;
+        s >> r;
+        ProfilePoint p = LidarPoint(r, scan.start + i * scan.step, i);
+        p.valid = r > 0 && r <= max_range;
+        scan.points.push_back(p);
+      }
+      int remissions;
+      s >> remissions;
+      for (int i = 0; i < remissions; ++i) {
+        double x;
+        s >> x;
+      }
+      Eigen::Vector3d laser, robot;
+      s >> laser.x() >> laser.y() >> laser.z() >> robot.x() >> robot.y() >> robot.z();
+      if (!s || vertices.size() != scans.size() + 1) return {};
+      const Eigen::Rotation2Dd rr(robot.z());
+      const Eigen::Vector2d off = rr.inverse() * (laser.head<2>() - robot.head<2>());
+      const Eigen::Vector3d& v = vertices.back();
+      const Eigen::Vector2d t = v.head<2>() + Eigen::Rotation2Dd(v.z()) * off;
+      scan.world_T_laser = {t.x(), t.y(), v.z() + laser.z() - robot.z()};
+      scans.push_back(scan);
+    }
+  }
+  return scans;
+}
+
+// A profile-frame point of scan a in scan b's profile frame (profile x_p = -y_laser,
+// z_p = x_laser).
+Eigen::Vector2d Move(const Eigen::Vector2d& p, const Scan& a, const Scan& b) {
+  const Eigen::Vector2d la(p.y(), -p.x());
+  const Eigen::Vector2d w =
+      Eigen::Rotation2Dd(a.world_T_laser.z()) * la + a.world_T_laser.head<2>();
+  const Eigen::Vector2d lb =
+      Eigen::Rotation2Dd(b.world_T_laser.z()).inverse() * (w - b.world_T_laser.head<2>());
+  return {-lb.y(), lb.x()};
+}
+
+bool Visible(const Eigen::Vector2d& p, const Scan& s, double max_range) {
+  const double a = std::atan2(-p.x(), p.y());
+  return p.norm() <= max_range && a >= s.start + 0.05 &&
+         a <= s.start + (s.beams - 1) * s.step - 0.05;
+}
+
+// Greedy one-to-one matching within `radius`: how many of `from` (moved) find a partner.
+int Matched(const std::vector<Eigen::Vector2d>& from, std::vector<Eigen::Vector2d> to,
+            double radius) {
+  int m = 0;
+  for (const Eigen::Vector2d& p : from) {
+    int best = -1;
+    double bd = radius;
+    for (size_t j = 0; j < to.size(); ++j) {
+      const double d = (to[j] - p).norm();
+      if (d < bd) {
+        bd = d;
+        best = static_cast<int>(j);
+      }
+    }
+    if (best >= 0) {
+      ++m;
+      to.erase(to.begin() + best);
+    }
+  }
+  return m;
+}
+
+struct Repeatability {
+  double corners_per_scan = 0;
+  double corner[3] = {0, 0, 0}, random[3] = {0, 0, 0};  // lags 1, 2, 5
+  ExtractorSummary summary;
+};
+
+// Of the corners of scan t (range <= 15 m) whose position moved by the corrected relative pose
+// lies in scan t+lag's field of view (less 0.05 rad at each side) and range, the fraction
+// re-detected one-to-one within 10 cm; the baseline: as many random valid points of each scan.
+Repeatability Measure(const std::vector<Scan>& scans, const ExtractorOptions& o) {
+  Extractor ex(o, NoiseModel::Lidar(0.01, 0, 0.01));
+  const double max_range = 15, radius = 0.10;
+  std::vector<std::vector<Eigen::Vector2d>> corners, randoms;
+  std::mt19937 rng(11);
+  size_t total = 0;
+  for (const Scan& s : scans) {
+    const Features f = ex.Extract(s.points);
+    std::vector<Eigen::Vector2d> c, candidates, r;
+    for (const Corner& k : f.corners)
+      if (k.position.norm() <= max_range) c.push_back(k.position);
+    for (const ProfilePoint& p : s.points)
+      if (p.valid && std::hypot(p.x_m, p.z_m) <= max_range) candidates.emplace_back(p.x_m, p.z_m);
+    std::shuffle(candidates.begin(), candidates.end(), rng);
+    r.assign(candidates.begin(), candidates.begin() + std::min(candidates.size(), c.size()));
+    total += c.size();
+    corners.push_back(c);
+    randoms.push_back(r);
+  }
+  Repeatability out;
+  out.summary = ex.summary();
+  out.corners_per_scan = double(total) / scans.size();
+  const int lags[3] = {1, 2, 5};
+  for (int l = 0; l < 3; ++l) {
+    for (int which = 0; which < 2; ++which) {
+      const auto& set = which == 0 ? corners : randoms;
+      int eligible = 0, found = 0;
+      for (size_t t = 0; t + lags[l] < scans.size(); ++t) {
+        std::vector<Eigen::Vector2d> moved;
+        for (const Eigen::Vector2d& p : set[t]) {
+          const Eigen::Vector2d q = Move(p, scans[t], scans[t + lags[l]]);
+          if (Visible(q, scans[t + lags[l]], max_range)) moved.push_back(q);
+        }
+        eligible += static_cast<int>(moved.size());
+        found += Matched(moved, set[t + lags[l]], radius);
+      }
+      (which == 0 ? out.corner : out.random)[l] = double(found) / eligible;
+    }
+  }
+  return out;
+}
+
+TEST(IntelLab, CornersAreRepeatableAcrossConsecutiveScans) {
+  const std::string path = std::string(CIVNAV_DATA_DIR) + "/scans/intel-lab.log";
+  if (!std::ifstream(path)) GTEST_SKIP() << path << " is absent";
+  const std::vector<Scan> scans = ReadIntel(path);
+  ASSERT_EQ(scans.size(), 2672u);
+  // The adaptive defaults, and the plain fixed-threshold IEPF of the issue (lambda = 10 deg,
+  // split at 5 cm, TLS lines, corners above 30 deg) for comparison.
+  ExtractorOptions fixed;
+  fixed.split_c = 0;
+  fixed.split_floor_m = 0.05;
+  for (const bool adaptive : {true, false}) {
+    const Repeatability r = Measure(scans, adaptive ? ExtractorOptions() : fixed);
+    const char* name = adaptive ? "adaptive c=5" : "fixed 5 cm";
+    std::printf("%s: %s\n", name, r.summary.BriefReport().c_str());
+    std::printf("%s: corners per scan (range <= 15 m) %.2f\n", name, r.corners_per_scan);
+    EXPECT_EQ(r.summary.Skipped(), 0);
+    EXPECT_GT(r.corners_per_scan, 3.0);
+    const int lags[3] = {1, 2, 5};
+    for (int l = 0; l < 3; ++l) {
+      std::printf("%s: lag %d: corner repeatability %.3f, random-point baseline %.3f\n", name,
+                  lags[l], r.corner[l], r.random[l]);
+      EXPECT_GT(r.corner[l], 2 * r.random[l]) << "lag " << lags[l];
+    }
+    EXPECT_GT(r.corner[0], 0.4);
+  }
+}
+
+}  // namespace
+}  // namespace civnav::features
