@@ -307,3 +307,28 @@ TEST(ExtractorOptions, IsValidNamesTheOption) {
 
 }  // namespace
 }  // namespace civnav::features
+
+namespace civnav::features {
+namespace {
+
+// Coincident points (a sensor reporting one spot for many beams) give no line: the piece is
+// dropped and counted, and nothing non-finite comes out.
+TEST(Extractor, CoincidentPointsAreDroppedNotNaN) {
+  std::vector<ProfilePoint> prof;
+  for (int k = 0; k < 20; ++k) {
+    ProfilePoint p;
+    p.x_m = 0.5;
+    p.z_m = 2.0;
+    p.column = k;
+    prof.push_back(p);
+  }
+  Extractor ex(LidarOptions(), Sick());
+  const Features f = ex.Extract(prof);
+  EXPECT_EQ(f.skipped, SkipReason::kNone);
+  EXPECT_TRUE(f.segments.empty());
+  EXPECT_TRUE(f.corners.empty());
+  EXPECT_GE(ex.summary().degenerate, 1);
+}
+
+}  // namespace
+}  // namespace civnav::features

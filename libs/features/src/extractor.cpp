@@ -26,6 +26,11 @@ double LeavingAngle(const Line& line, const Eigen::Vector2d& corner,
   return std::atan2(t.y(), t.x());
 }
 
+bool Finite(const Segment& s) {
+  return std::isfinite(s.line.alpha_rad) && std::isfinite(s.line.rho_m) &&
+         s.line.covariance.allFinite() && s.start.allFinite() && s.end.allFinite();
+}
+
 }  // namespace
 
 const char* ToString(SkipReason r) {
@@ -88,7 +93,7 @@ std::string ExtractorSummary::BriefReport() const {
     << " (unsorted columns " << unsorted_columns << ", non-finite " << non_finite
     << ", all invalid " << all_invalid << ", too few points " << too_few_points << "); breakpoints "
     << breakpoints << ", segments " << segments << ", corners " << corners << " (occlusion "
-    << occlusion_corners << ")";
+    << occlusion_corners << "), degenerate dropped " << degenerate;
   return m.str();
 }
 
@@ -229,8 +234,18 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       const int hi = c + 2 == cuts.size() ? cuts[c + 1] : cuts[c + 1] - 1;
       if (hi - lo + 1 >= o.min_segment_points) pieces.push_back({lo, hi});
     }
+    // A degenerate piece (e.g. coincident points) has no line: dropped and counted.
     std::vector<Segment> segs;
-    for (const Piece& pc : pieces) segs.push_back(fit(pc.lo, pc.hi));
+    for (size_t p = 0; p < pieces.size();) {
+      Segment s = fit(pieces[p].lo, pieces[p].hi);
+      if (Finite(s)) {
+        segs.push_back(s);
+        ++p;
+      } else {
+        ++summary_.degenerate;
+        pieces.erase(pieces.begin() + p);
+      }
+    }
     // 3. Merge the most similar adjacent pair while one passes the test.
     while (merge_threshold_ > 0 && segs.size() > 1) {
       size_t best = 0;
@@ -243,10 +258,12 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
         }
       }
       if (!(best_chi2 < merge_threshold_)) break;
+      const Segment m = fit(pieces[best].lo, pieces[best + 1].hi);
+      if (!Finite(m)) break;
       pieces[best].hi = pieces[best + 1].hi;
       pieces.erase(pieces.begin() + best + 1);
       segs.erase(segs.begin() + best + 1);
-      segs[best] = fit(pieces[best].lo, pieces[best].hi);
+      segs[best] = m;
     }
     // Boundary refinement: the split point of IEPF is the point farthest from a chord, not
     // necessarily the corner. Each boundary between adjacent pieces moves to the split k (within
@@ -273,10 +290,12 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
           best = k;
         }
       }
+      const Segment fa = fit(a.lo, best), fb = fit(best + 1, b.hi);
+      if (!Finite(fa) || !Finite(fb)) continue;
       a.hi = best;
       b.lo = best + 1;
-      segs[s] = fit(a.lo, a.hi);
-      segs[s + 1] = fit(b.lo, b.hi);
+      segs[s] = fa;
+      segs[s + 1] = fb;
     }
     const int first = static_cast<int>(f.segments.size());
     for (size_t s = 0; s < segs.size(); ++s) {
@@ -348,6 +367,16 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       f.corners.push_back(c);
     }
   }
+  // Nothing non-finite leaves: a corner of nearly parallel lines far away can overflow.
+  const size_t before = f.corners.size();
+  f.corners.erase(std::remove_if(f.corners.begin(), f.corners.end(),
+                                 [](const Corner& c) {
+                                   return !c.position.allFinite() || !c.covariance.allFinite() ||
+                                          !std::isfinite(c.theta1_rad) ||
+                                          !std::isfinite(c.theta2_rad);
+                                 }),
+                  f.corners.end());
+  summary_.degenerate += static_cast<int64_t>(before - f.corners.size());
   summary_.breakpoints += static_cast<int64_t>(f.breakpoints.size());
   summary_.segments += static_cast<int64_t>(f.segments.size());
   for (const Corner& c : f.corners) {

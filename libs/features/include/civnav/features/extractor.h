@@ -105,6 +105,7 @@ struct ExtractorSummary {
   int64_t profiles = 0, processed = 0;
   int64_t unsorted_columns = 0, non_finite = 0, all_invalid = 0, too_few_points = 0;
   int64_t breakpoints = 0, segments = 0, corners = 0, occlusion_corners = 0;
+  int64_t degenerate = 0;  ///< segments and corners dropped as non-finite (coincident points)
   int64_t Skipped() const { return unsorted_columns + non_finite + all_invalid + too_few_points; }
   std::string BriefReport() const;
 };
