@@ -167,17 +167,25 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   // 1. Breakpoints: runs [run_lo, run_hi] of valid positions.
   std::vector<Piece> runs;
   int run_lo = 0;
+  const double sin_lambda = std::sin(o.breakpoint_lambda_rad);
+  const double cos_lambda = std::cos(o.breakpoint_lambda_rad);
   for (int k = 1; k < n; ++k) {
     const Eigen::Vector2d a = pos[k - 1] - origin, b = pos[k] - origin;
-    const double dphi = std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b));
-    bool jump = dphi >= o.breakpoint_lambda_rad;
+    const double na = a.norm(), nb = b.norm();
+    // The angle dphi between the rays, by its sine and cosine (no trigonometric calls).
+    const double sin_phi =
+        na > 0 && nb > 0 ? std::abs(a.x() * b.y() - a.y() * b.x()) / (na * nb) : 0;
+    const double cos_phi = na > 0 && nb > 0 ? a.dot(b) / (na * nb) : 1;
+    // sin(lambda - dphi) = sin(lambda) cos(dphi) - cos(lambda) sin(dphi) <= 0: dphi >= lambda.
+    const double sin_rest = sin_lambda * cos_phi - cos_lambda * sin_phi;
+    bool jump = sin_rest <= 0;
     if (!jump) {
-      const double dmax = a.norm() * std::sin(dphi) / std::sin(o.breakpoint_lambda_rad - dphi) +
-                          o.breakpoint_sigma_factor * std::hypot(sigma[k - 1], sigma[k]);
-      jump = (pos[k] - pos[k - 1]).norm() > dmax;
+      const double dmax =
+          na * sin_phi / sin_rest + o.breakpoint_sigma_factor * std::hypot(sigma[k - 1], sigma[k]);
+      jump = (pos[k] - pos[k - 1]).squaredNorm() > dmax * dmax;
     }
     if (jump) {
-      f.breakpoints.push_back({idx[k - 1], idx[k], a.norm() <= b.norm()});
+      f.breakpoints.push_back({idx[k - 1], idx[k], na <= nb});
       runs.push_back({run_lo, k - 1});
       run_lo = k;
     }
@@ -275,18 +283,26 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       const int lo = std::max(a.lo + o.min_segment_points - 1, a.hi - o.refine_window);
       const int hi = std::min(b.hi - o.min_segment_points, b.lo + o.refine_window);
       if (lo > hi) continue;
-      auto cost = [&](const Line& l, int k) {
+      // Whitened squared distances of the points lo..hi+1 to each line; the split k keeps
+      // lo..k on a's line and k+1..hi+1 on b's.
+      const int m = hi - lo + 2;
+      std::vector<double> ca(m), cb(m);
+      for (int line = 0; line < 2; ++line) {
+        const Line& l = segs[s + line].line;
         const Eigen::Vector2d nn = l.Normal();
-        const double d = l.Distance(pos[k]);
-        return d * d / nn.dot(cov[k] * nn);
-      };
+        for (int i = 0; i < m; ++i) {
+          const double d = nn.dot(pos[lo + i]) - l.rho_m;
+          (line == 0 ? ca : cb)[i] = d * d / nn.dot(cov[lo + i] * nn);
+        }
+      }
+      double cost = 0;  // k = lo - 1: everything on b's line
+      for (int i = 0; i < m; ++i) cost += cb[i];
       int best = a.hi;
       double best_cost = std::numeric_limits<double>::infinity();
       for (int k = lo; k <= hi; ++k) {
-        double c = 0;
-        for (int i = lo; i <= hi + 1; ++i) c += cost(i <= k ? segs[s].line : segs[s + 1].line, i);
-        if (c < best_cost) {
-          best_cost = c;
+        cost += ca[k - lo] - cb[k - lo];
+        if (cost < best_cost) {
+          best_cost = cost;
           best = k;
         }
       }

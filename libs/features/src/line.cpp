@@ -79,7 +79,9 @@ Line FitLine(const std::vector<Eigen::Vector2d>& points,
     line.alpha_rad += delta(0);
     line.rho_m += delta(1);
     Normalise(&line.alpha_rad, &line.rho_m);
-    if (std::abs(delta(0)) < 1e-12 && std::abs(delta(1)) < 1e-12) break;
+    // Converged when the step is tiny against the line's own uncertainty (whitened length
+    // below 1e-4 standard deviations); the covariance is that of the point before the step.
+    if (delta.dot(info * delta) < 1e-8) break;
   }
   line.covariance = info.inverse();
   return line;

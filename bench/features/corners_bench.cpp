@@ -1,0 +1,49 @@
+// Profiles per second through features::Extractor, one thread, on the constructed room of the
+// tests: a 640-column structured-light profile (back wall at 2 m) and a 361-beam lidar scan.
+#include <benchmark/benchmark.h>
+
+#include "civnav/features/extractor.h"
+#include "rooms.h"
+
+namespace civnav::features {
+namespace {
+
+void BM_StructuredLight640(benchmark::State& state) {
+  const double d = 2.0;
+  const testing::Room room{0.45 * d, d, 0.5 * d, 0.1 * d};
+  std::vector<std::vector<ProfilePoint>> profiles;
+  for (uint32_t seed = 1; seed <= 16; ++seed)
+    profiles.push_back(testing::StripeProfile(room, 0.1, seed));
+  Extractor ex(ExtractorOptions(), NoiseModel::StructuredLight(0.1, Eigen::Vector2d::Zero()));
+  size_t i = 0, corners = 0;
+  for (auto _ : state) {
+    const Features f = ex.Extract(profiles[i++ % profiles.size()]);
+    corners += f.corners.size();
+    benchmark::DoNotOptimize(corners);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["corners_per_profile"] = double(corners) / state.iterations();
+}
+BENCHMARK(BM_StructuredLight640);
+
+void BM_Lidar361(benchmark::State& state) {
+  const NoiseModel m = NoiseModel::Lidar(0.01, 0, 0.01);
+  std::vector<std::vector<ProfilePoint>> scans;
+  for (uint32_t seed = 1; seed <= 16; ++seed)
+    scans.push_back(testing::LidarScan(testing::Room(), m, seed));
+  Extractor ex(ExtractorOptions(), m);
+  size_t i = 0, corners = 0;
+  for (auto _ : state) {
+    const Features f = ex.Extract(scans[i++ % scans.size()]);
+    corners += f.corners.size();
+    benchmark::DoNotOptimize(corners);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["corners_per_profile"] = double(corners) / state.iterations();
+}
+BENCHMARK(BM_Lidar361);
+
+}  // namespace
+}  // namespace civnav::features
+
+BENCHMARK_MAIN();
