@@ -8,6 +8,19 @@
 namespace civnav::features {
 namespace {
 
+// Extracts the profiles in turn; items = profiles.
+void Run(benchmark::State& state, Extractor* ex,
+         const std::vector<std::vector<ProfilePoint>>& profiles) {
+  size_t i = 0, corners = 0;
+  for (auto _ : state) {
+    const Features f = ex->Extract(profiles[i++ % profiles.size()]);
+    corners += f.corners.size();
+    benchmark::DoNotOptimize(corners);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["corners_per_profile"] = double(corners) / state.iterations();
+}
+
 void BM_StructuredLight640(benchmark::State& state) {
   const double d = 2.0;
   const testing::Room room{0.45 * d, d, 0.5 * d, 0.1 * d};
@@ -15,14 +28,7 @@ void BM_StructuredLight640(benchmark::State& state) {
   for (uint32_t seed = 1; seed <= 16; ++seed)
     profiles.push_back(testing::StripeProfile(room, 0.1, seed));
   Extractor ex(ExtractorOptions(), NoiseModel::StructuredLight(0.1, Eigen::Vector2d::Zero()));
-  size_t i = 0, corners = 0;
-  for (auto _ : state) {
-    const Features f = ex.Extract(profiles[i++ % profiles.size()]);
-    corners += f.corners.size();
-    benchmark::DoNotOptimize(corners);
-  }
-  state.SetItemsProcessed(state.iterations());
-  state.counters["corners_per_profile"] = double(corners) / state.iterations();
+  Run(state, &ex, profiles);
 }
 BENCHMARK(BM_StructuredLight640);
 
@@ -32,14 +38,7 @@ void BM_Lidar361(benchmark::State& state) {
   for (uint32_t seed = 1; seed <= 16; ++seed)
     scans.push_back(testing::LidarScan(testing::Room(), m, seed));
   Extractor ex(ExtractorOptions(), m);
-  size_t i = 0, corners = 0;
-  for (auto _ : state) {
-    const Features f = ex.Extract(scans[i++ % scans.size()]);
-    corners += f.corners.size();
-    benchmark::DoNotOptimize(corners);
-  }
-  state.SetItemsProcessed(state.iterations());
-  state.counters["corners_per_profile"] = double(corners) / state.iterations();
+  Run(state, &ex, scans);
 }
 BENCHMARK(BM_Lidar361);
 
