@@ -194,9 +194,7 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
 
   auto fit = [&](int lo, int hi) {
     Segment s;
-    std::vector<Eigen::Vector2d> p(pos.begin() + lo, pos.begin() + hi + 1);
-    std::vector<Eigen::Matrix2d> c(cov.begin() + lo, cov.begin() + hi + 1);
-    s.line = FitLine(p, c, o.fit_iterations);
+    s.line = FitLine(&pos[lo], &cov[lo], static_cast<size_t>(hi - lo + 1), o.fit_iterations);
     s.first = idx[lo];
     s.last = idx[hi];
     s.points = hi - lo + 1;
@@ -276,7 +274,10 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     // Boundary refinement: the split point of IEPF is the point farthest from a chord, not
     // necessarily the corner. Each boundary between adjacent pieces moves to the split k (within
     // refine_window points) that minimises the whitened squared distances of the points between
-    // to their pieces' lines, and both are refitted; no point is dropped there.
+    // to their pieces' lines (the lines before refinement); then each moved piece is refitted
+    // once (if a refit is degenerate, the run keeps its unrefined pieces). No point is dropped
+    // there.
+    const std::vector<Piece> unrefined = pieces;
     for (size_t s = 0; s + 1 < segs.size(); ++s) {
       Piece& a = pieces[s];
       Piece& b = pieces[s + 1];
@@ -306,12 +307,20 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
           best = k;
         }
       }
-      const Segment fa = fit(a.lo, best), fb = fit(best + 1, b.hi);
-      if (!Finite(fa) || !Finite(fb)) continue;
       a.hi = best;
       b.lo = best + 1;
-      segs[s] = fa;
-      segs[s + 1] = fb;
+    }
+    std::vector<Segment> refined = segs;
+    bool finite = true;
+    for (size_t s = 0; s < segs.size() && finite; ++s) {
+      if (pieces[s].lo == unrefined[s].lo && pieces[s].hi == unrefined[s].hi) continue;
+      refined[s] = fit(pieces[s].lo, pieces[s].hi);
+      finite = Finite(refined[s]);
+    }
+    if (finite) {
+      segs.swap(refined);
+    } else {
+      pieces = unrefined;
     }
     const int first = static_cast<int>(f.segments.size());
     for (size_t s = 0; s < segs.size(); ++s) {

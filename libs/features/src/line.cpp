@@ -1,7 +1,6 @@
 #include "civnav/features/line.h"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
 #include <stdexcept>
@@ -28,48 +27,56 @@ void Normalise(double* alpha_rad, double* rho_m) {
 
 Line FitLine(const std::vector<Eigen::Vector2d>& points,
              const std::vector<Eigen::Matrix2d>& covariances, int iterations) {
-  const size_t n = points.size();
-  if (n < 2 || covariances.size() != n)
-    throw std::invalid_argument("FitLine: needs >= 2 points and one covariance per point");
-  std::vector<double> w(n);
-  for (size_t i = 0; i < n; ++i) w[i] = 1.0 / covariances[i].trace();
+  if (covariances.size() != points.size())
+    throw std::invalid_argument("FitLine: needs one covariance per point");
+  return FitLine(points.data(), covariances.data(), points.size(), iterations);
+}
+
+Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, size_t n,
+             int iterations) {
+  if (n < 2) throw std::invalid_argument("FitLine: needs >= 2 points");
+  // Closed-form weighted TLS from moments about the first point (for conditioning):
+  // alpha = atan2(-2 Sxz, Szz - Sxx) / 2 minimises sum w (n^T (p - c))^2.
+  const Eigen::Vector2d o = points[0];
   Line line;
+  Eigen::Vector2d nn(1, 0);
   for (int it = 0; it <= iterations; ++it) {
-    double sw = 0;
-    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    double sw = 0, sx = 0, sz = 0, sxx = 0, sxz = 0, szz = 0;
     for (size_t i = 0; i < n; ++i) {
-      sw += w[i];
-      c += w[i] * points[i];
+      const double w = it == 0 ? 1.0 / covariances[i].trace() : 1.0 / nn.dot(covariances[i] * nn);
+      const double x = points[i].x() - o.x(), z = points[i].y() - o.y();
+      sw += w;
+      sx += w * x;
+      sz += w * z;
+      sxx += w * x * x;
+      sxz += w * x * z;
+      szz += w * z * z;
     }
-    c /= sw;
-    Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
-    for (size_t i = 0; i < n; ++i) {
-      const Eigen::Vector2d d = points[i] - c;
-      scatter += w[i] * d * d.transpose();
-    }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(scatter);
-    const Eigen::Vector2d normal = eig.eigenvectors().col(0);  // smallest eigenvalue
-    line.alpha_rad = std::atan2(normal.y(), normal.x());
-    line.rho_m = normal.dot(c);
+    const double cx = sx / sw, cz = sz / sw;
+    const double mxx = sxx - sw * cx * cx, mxz = sxz - sw * cx * cz, mzz = szz - sw * cz * cz;
+    line.alpha_rad = 0.5 * std::atan2(-2 * mxz, mzz - mxx);
+    nn = line.Normal();
+    line.rho_m = nn.dot(Eigen::Vector2d(cx, cz) + o);
     Normalise(&line.alpha_rad, &line.rho_m);
-    const Eigen::Vector2d nn = line.Normal();
-    for (size_t i = 0; i < n; ++i) w[i] = 1.0 / (nn.dot(covariances[i] * nn));
+    nn = line.Normal();
   }
   // Gauss-Newton on the whitened residuals e_i = (n^T p_i - rho) / s_i(alpha), s_i^2 = n^T S_i n:
-  // the weights depend on alpha, which the reweighted eigenvector ignores (and which biases it by
-  // the anisotropy of the noise).
+  // the weights depend on alpha, which the reweighted closed form ignores (and which biases it
+  // by the anisotropy of the noise).
   Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
   for (int step = 0; step < 10; ++step) {
-    const Eigen::Vector2d nn = line.Normal(), t = line.Direction();
+    const Eigen::Vector2d t = line.Direction();
+    nn = line.Normal();
     info.setZero();
     Eigen::Vector2d g = Eigen::Vector2d::Zero();
     line.chi2 = 0;
     for (size_t i = 0; i < n; ++i) {
-      const double s2 = nn.dot(covariances[i] * nn), s = std::sqrt(s2);
+      const Eigen::Vector2d sn = covariances[i] * nn;
+      const double inv_s2 = 1.0 / nn.dot(sn), inv_s = std::sqrt(inv_s2);
       const double r = nn.dot(points[i]) - line.rho_m;
-      const double e = r / s;
-      const double ds = t.dot(covariances[i] * nn) / s;
-      const Eigen::Vector2d j(t.dot(points[i]) / s - r * ds / s2, -1.0 / s);
+      const double e = r * inv_s;
+      // de/dalpha = (t^T p) / s - r (t^T S n) / s^3
+      const Eigen::Vector2d j((t.dot(points[i]) - r * t.dot(sn) * inv_s2) * inv_s, -inv_s);
       info += j * j.transpose();
       g += j * e;
       line.chi2 += e * e;

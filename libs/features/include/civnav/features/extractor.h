@@ -18,7 +18,7 @@
 //      first) and refitted, until no pair passes.
 //   3b. Boundary refinement: each boundary between adjacent segments moves, within
 //      refine_window points, to where the whitened squared distances of the points to their two
-//      lines are least; both segments are refitted.
+//      lines (as fitted before refinement) are least; each moved segment is refitted once.
 //   4. Corners: adjacent segments of a run whose lines meet at an acute angle above
 //      min_corner_angle_rad, both at least min_arm_length_m long, and whose intersection lies
 //      within max_corner_gap_m of both adjacent segment ends: position = intersection.

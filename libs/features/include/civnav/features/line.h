@@ -6,7 +6,8 @@
 // Fit: the maximum-likelihood line for points with covariances S_i (anisotropic): minimise
 //   F = sum_i (n^T p_i - rho)^2 / (n^T S_i n),   n = (cos alpha, sin alpha),
 // started by reweighted closed-form TLS (weights w_i = 1/(n^T S_i n) from the previous normal,
-// first 1/trace S_i; the weighted centroid and the smallest eigenvector of the weighted scatter),
+// first 1/trace S_i; with the weighted centroid's second moments Sxx, Sxz, Szz,
+// alpha = atan2(-2 Sxz, Szz - Sxx)/2, the smallest eigenvector of the weighted scatter),
 // then Gauss-Newton on the whitened residuals e_i = (n^T p_i - rho)/s_i(alpha), s_i^2 = n^T S_i n
 // (the eigenvector alone ignores that the weights depend on alpha and is biased by anisotropic
 // noise). Covariance: (J^T J)^-1 of those residuals, J_i = [t^T p_i/s_i - e_i ds_i/dalpha / s_i,
@@ -31,9 +32,13 @@ struct Line {
   Eigen::Vector2d Project(const Eigen::Vector2d& p) const;
 };
 
-/// Fits points (>= 2) with covariances (same count). `iterations` reweightings after the first.
+/// Fits points (>= 2) with covariances (same count). `iterations`: reweighted closed-form passes
+/// after the first (weights 1/trace S_i), before Gauss-Newton.
 Line FitLine(const std::vector<Eigen::Vector2d>& points,
-             const std::vector<Eigen::Matrix2d>& covariances, int iterations = 3);
+             const std::vector<Eigen::Matrix2d>& covariances, int iterations = 1);
+/// The same on n consecutive points and covariances (no copies).
+Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, size_t n,
+             int iterations = 1);
 
 /// Puts (alpha, rho) into normal form (rho >= 0, alpha in (-pi, pi]).
 void Normalise(double* alpha_rad, double* rho_m);
