@@ -155,6 +155,38 @@ TEST(Extractor, CornerCovarianceIsConsistent) {
   EXPECT_NEAR(nees / n, 2.0, 0.5);
 }
 
+// The occlusion corner's covariance covers the gap to the next ray: the NEES of the pillar's
+// occluding edge (h, z0 + h) is about chi-square(2) too, not the hundreds a point covariance
+// alone would give.
+TEST(Extractor, OcclusionCornerCovarianceCoversTheGap) {
+  const Room room = Room();
+  const NoiseModel m = NoiseModel::Lidar(0.01, 0, 0);
+  Extractor ex(LidarOptions(), m);
+  const TrueCorner t = TrueCorners(room, true)[1];
+  ASSERT_TRUE(t.wild1);
+  double nees = 0, nees_point = 0;
+  int n = 0;
+  for (uint32_t seed = 100; seed < 400; ++seed) {
+    const auto scan = LidarScan(room, m, seed);
+    for (const Corner& c : ex.Extract(scan).corners) {
+      if (c.kind != Corner::kOcclusion || (c.position - t.p).norm() > 0.05) continue;
+      const Eigen::Vector2d e = c.position - t.p;
+      nees += e.dot(c.covariance.topLeftCorner<2, 2>().inverse() * e);
+      ProfilePoint p;
+      p.x_m = c.position.x();
+      p.z_m = c.position.y();
+      nees_point += e.dot(m.Covariance(p).inverse() * e);
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 290);
+  std::printf("occlusion corner NEES %.3f (point covariance alone %.1f) over %d\n", nees / n,
+              nees_point / n, n);
+  EXPECT_GT(nees / n, 1.0);
+  EXPECT_LT(nees / n, 3.0);
+  EXPECT_GT(nees_point / n, 30.0);
+}
+
 // A straight wall is one segment and no corner: the merge undoes the over-splitting of a small c.
 TEST(Extractor, MergeJoinsOneWall) {
   const Room room{50, 3.0, 40, 1};  // the back wall only, in a 120 deg field of view

@@ -333,21 +333,32 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   // 4. Corners, in column order: occlusion corners at run starts, intersections inside runs,
   // occlusion corners at run ends.
   const double sin_min = std::sin(o.min_corner_angle_rad);
+  // A one-line corner at the near side's end point k (k_in its neighbour in the run) on segment
+  // seg; `wild_first`: the hidden side is theta1 (the near side follows the jump). The true edge
+  // lies somewhere in the gap before the next ray: along the line, the variance gets the second
+  // moment gap^2/3 of a uniform offset in [0, gap], gap = the spacing |p_k - p_k_in|.
+  auto occlusion = [&](int k, int k_in, int seg, bool wild_first) {
+    const Segment& s = f.segments[seg];
+    Corner c;
+    c.kind = Corner::kOcclusion;
+    c.position = pos[k];
+    const double theta = LeavingAngle(s.line, c.position, wild_first ? s.end : s.start);
+    const Eigen::Vector2d t = s.line.Direction();
+    const double gap2 = (pos[k] - pos[k_in]).squaredNorm();
+    c.covariance.topLeftCorner<2, 2>() = cov[k] + gap2 / 3.0 * t * t.transpose();
+    const int a = wild_first ? 3 : 2;  // the visible angle's row
+    c.covariance(a, a) = s.line.covariance(0, 0);
+    (wild_first ? c.theta2_rad : c.theta1_rad) = theta;
+    (wild_first ? c.wild1 : c.wild2) = true;
+    (wild_first ? c.segment2 : c.segment1) = seg;
+    return c;
+  };
   for (size_t r = 0; r < runs.size(); ++r) {
     const auto [s0, s1] = run_segments[r];
     // The jump before this run, near side after it (this run's first point).
     if (o.occlusion_corners && r > 0 && !f.breakpoints[r - 1].near_before && s1 > s0 &&
         seg_range[s0].first == runs[r].lo && f.segments[s0].Length() >= o.min_arm_length_m) {
-      const Segment& s = f.segments[s0];
-      Corner c;
-      c.kind = Corner::kOcclusion;
-      c.position = pos[runs[r].lo];
-      c.wild1 = true;
-      c.theta2_rad = LeavingAngle(s.line, c.position, s.end);
-      c.segment2 = s0;
-      c.covariance.topLeftCorner<2, 2>() = cov[runs[r].lo];
-      c.covariance(3, 3) = s.line.covariance(0, 0);
-      f.corners.push_back(c);
+      f.corners.push_back(occlusion(runs[r].lo, runs[r].lo + 1, s0, true));
     }
     for (int s = s0; s + 1 < s1; ++s) {
       const Segment& a = f.segments[s];
@@ -380,16 +391,7 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     if (o.occlusion_corners && r + 1 < runs.size() && f.breakpoints[r].near_before && s1 > s0 &&
         seg_range[s1 - 1].second == runs[r].hi &&
         f.segments[s1 - 1].Length() >= o.min_arm_length_m) {
-      const Segment& s = f.segments[s1 - 1];
-      Corner c;
-      c.kind = Corner::kOcclusion;
-      c.position = pos[runs[r].hi];
-      c.wild2 = true;
-      c.theta1_rad = LeavingAngle(s.line, c.position, s.start);
-      c.segment1 = s1 - 1;
-      c.covariance.topLeftCorner<2, 2>() = cov[runs[r].hi];
-      c.covariance(2, 2) = s.line.covariance(0, 0);
-      f.corners.push_back(c);
+      f.corners.push_back(occlusion(runs[r].hi, runs[r].hi - 1, s1 - 1, false));
     }
   }
   // Nothing non-finite leaves: a corner of nearly parallel lines far away can overflow.
