@@ -133,6 +133,25 @@ TEST(Extractor, StructuredLightRoomNearAndFar) {
   }
 }
 
+// The camera centre is a parameter: profiles cast from a camera 0.05 m to the side of the
+// profile origin and 0.05 m behind it, extracted with that centre stated, give the room's
+// corners (a positive check: at this offset a centre of (0, 0) finds the same corners).
+TEST(Extractor, StructuredLightCameraCentreIsAParameter) {
+  const Eigen::Vector2d camera(0.05, -0.05);
+  const NoiseModel m = NoiseModel::StructuredLight(0.1, camera);
+  const double d = 2.0;
+  const Room room{0.45 * d, d, 0.5 * d, 0.1 * d};
+  Extractor ex(ExtractorOptions(), m);
+  for (uint32_t seed = 1; seed <= 10; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Features f = ex.Extract(StripeProfile(room, 0.1, seed, 640, 600, 0.1, camera));
+    ASSERT_EQ(f.skipped, SkipReason::kNone);
+    EXPECT_EQ(f.breakpoints.size(), 2u);
+    const Scores s = ExpectCorners(f, TrueCorners(room, false), 0.03, 3.0 * M_PI / 180);
+    for (double e : s.intersection_errors) EXPECT_LT(e, 0.01);
+  }
+}
+
 // The corner covariance against a Monte Carlo over seeds: the NEES of the position of the
 // concave room corner is ~chi-square(2).
 TEST(Extractor, CornerCovarianceIsConsistent) {

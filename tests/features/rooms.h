@@ -61,10 +61,12 @@ inline std::vector<TrueCorner> TrueCorners(const Room& r, bool x_decreasing) {
   return m;
 }
 
-// The first wall hit by the ray from the origin along unit u; infinity if none.
-inline double Cast(const std::vector<Wall>& walls, const Eigen::Vector2d& u) {
+// The first wall hit by the ray from `from` along unit u; infinity if none.
+inline double Cast(const std::vector<Wall>& walls, const Eigen::Vector2d& u,
+                   const Eigen::Vector2d& from = Eigen::Vector2d::Zero()) {
   double best = std::numeric_limits<double>::infinity();
-  for (const Wall& w : walls) {
+  for (const Wall& wall : walls) {
+    const Wall w{wall.a - from, wall.b - from};
     const Eigen::Vector2d e = w.b - w.a;
     const double den = u.x() * (-e.y()) - u.y() * (-e.x());
     if (std::abs(den) < 1e-12) continue;
@@ -99,11 +101,12 @@ inline std::vector<ProfilePoint> LidarScan(const Room& room, const NoiseModel& m
 }
 
 // A structured-light profile: column u in [0, columns) looks along x/z = (u - cx)/f from the
-// camera centre at the origin; r(k) = z^2/(f baseline) (the triangulation's metres per pixel);
-// noise sigma_px r(k) along the ray.
+// camera centre `camera` (in the profile frame); r(k) = z^2/(f baseline) (the triangulation's
+// metres per pixel, z from the camera); noise sigma_px r(k) along the ray.
 inline std::vector<ProfilePoint> StripeProfile(const Room& room, double sigma_px, uint32_t seed,
                                                int columns = 640, double f = 600,
-                                               double baseline = 0.1) {
+                                               double baseline = 0.1,
+                                               const Eigen::Vector2d& camera = {0, 0}) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0, 1);
   const auto walls = room.Walls();
@@ -111,12 +114,12 @@ inline std::vector<ProfilePoint> StripeProfile(const Room& room, double sigma_px
   std::vector<ProfilePoint> out;
   for (int u = 0; u < columns; ++u) {
     const Eigen::Vector2d ray = Eigen::Vector2d((u - cx) / f, 1.0).normalized();
-    const double t = Cast(walls, ray);
-    const Eigen::Vector2d p = t * ray;
+    const double t = Cast(walls, ray, camera);
+    const Eigen::Vector2d p = t * ray;  // from the camera
     ProfilePoint q;
     q.column = u;
     q.resolution_m = p.y() * p.y() / (f * baseline);
-    const Eigen::Vector2d noisy = p + sigma_px * q.resolution_m * g(rng) * ray;
+    const Eigen::Vector2d noisy = camera + p + sigma_px * q.resolution_m * g(rng) * ray;
     q.x_m = noisy.x();
     q.z_m = noisy.y();
     out.push_back(q);
