@@ -11,7 +11,7 @@
 //   split_c = 5                        ; adaptive only (an error with threshold = fixed)
 //   split_floor_m = 0                  ; required (> 0) with threshold = fixed
 //   breakpoint_lambda_deg = 10, breakpoint_sigma_factor = 3, min_segment_points = 5,
-//   merge_probability = 0.999, fit_iterations = 1, refine_window = 10,
+//   merge_probability = 0.999, fit_iterations = 0, refine_window = 10,
 //   min_corner_angle_deg = 30, min_arm_length_m = 0.05, max_corner_gap_m = 0.2,
 //   occlusion_corners = true           ; (one key per line in the file; these are the defaults)
 #pragma once

@@ -47,7 +47,7 @@ struct ExtractorOptions {
   double split_floor_m = 0.0;        ///< tau_floor, >= 0; c and the floor may not both be 0
   int min_segment_points = 5;        ///< >= 2
   double merge_probability = 0.999;  ///< in (0, 1), or 0: no merging
-  int fit_iterations = 1;            ///< TLS reweightings before Gauss-Newton, in [0, 100]
+  int fit_iterations = 0;            ///< TLS reweightings before Gauss-Newton, in [0, 100]
   int refine_window = 10;            ///< boundary refinement: points each side, >= 0 (0: none)
   double min_corner_angle_rad = 30.0 * M_PI / 180.0;  ///< (0, pi/2)
   double min_arm_length_m = 0.05;                     ///< >= 0

@@ -35,10 +35,10 @@ struct Line {
 /// Fits points (>= 2) with covariances (same count). `iterations`: reweighted closed-form passes
 /// after the first (weights 1/trace S_i), before Gauss-Newton.
 Line FitLine(const std::vector<Eigen::Vector2d>& points,
-             const std::vector<Eigen::Matrix2d>& covariances, int iterations = 1);
+             const std::vector<Eigen::Matrix2d>& covariances, int iterations = 0);
 /// The same on n consecutive points and covariances (no copies).
 Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, size_t n,
-             int iterations = 1);
+             int iterations = 0);
 
 /// Puts (alpha, rho) into normal form (rho >= 0, alpha in (-pi, pi]).
 void Normalise(double* alpha_rad, double* rho_m);
