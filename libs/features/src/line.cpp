@@ -86,9 +86,9 @@ Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, 
     line.alpha_rad += delta(0);
     line.rho_m += delta(1);
     Normalise(&line.alpha_rad, &line.rho_m);
-    // Converged when the step is tiny against the line's own uncertainty (whitened length
-    // below 1e-4 standard deviations); the covariance is that of the point before the step.
-    if (delta.dot(info * delta) < 1e-8) break;
+    // Converged when the step is small against the line's own uncertainty (whitened length
+    // below 0.01 standard deviations); the covariance is that of the point before the step.
+    if (delta.dot(info * delta) < 1e-4) break;
   }
   line.covariance = info.inverse();
   return line;
