@@ -10,8 +10,9 @@
 // alpha = atan2(-2 Sxz, Szz - Sxx)/2, the smallest eigenvector of the weighted scatter),
 // then Gauss-Newton on the whitened residuals e_i = (n^T p_i - rho)/s_i(alpha), s_i^2 = n^T S_i n
 // (the eigenvector alone ignores that the weights depend on alpha and is biased by anisotropic
-// noise). Covariance: (J^T J)^-1 of those residuals, J_i = [t^T p_i/s_i - e_i ds_i/dalpha / s_i,
-// -1/s_i], t = (-sin alpha, cos alpha) = dn/dalpha, ds_i/dalpha = t^T S_i n / s_i.
+// noise), until the whitened step is below 0.01 sigma (at most 10 steps). Covariance: (J^T J)^-1
+// of those residuals, J_i = [t^T p_i/s_i - e_i ds_i/dalpha / s_i, -1/s_i],
+// t = (-sin alpha, cos alpha) = dn/dalpha, ds_i/dalpha = t^T S_i n / s_i.
 #pragma once
 
 #include <Eigen/Core>
