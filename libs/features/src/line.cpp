@@ -1,0 +1,123 @@
+#include "civnav/features/line.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <cmath>
+#include <stdexcept>
+
+namespace civnav::features {
+
+Eigen::Vector2d Line::Normal() const { return {std::cos(alpha_rad), std::sin(alpha_rad)}; }
+Eigen::Vector2d Line::Direction() const { return {-std::sin(alpha_rad), std::cos(alpha_rad)}; }
+double Line::Distance(const Eigen::Vector2d& p) const { return Normal().dot(p) - rho_m; }
+Eigen::Vector2d Line::Project(const Eigen::Vector2d& p) const { return p - Distance(p) * Normal(); }
+
+double WrapAngle(double a) {
+  a = std::remainder(a, 2 * M_PI);  // [-pi, pi]
+  return a <= -M_PI ? a + 2 * M_PI : a;
+}
+
+void Normalise(double* alpha_rad, double* rho_m) {
+  if (*rho_m < 0) {
+    *rho_m = -*rho_m;
+    *alpha_rad += M_PI;
+  }
+  *alpha_rad = WrapAngle(*alpha_rad);
+}
+
+Line FitLine(const std::vector<Eigen::Vector2d>& points,
+             const std::vector<Eigen::Matrix2d>& covariances, int iterations) {
+  if (covariances.size() != points.size())
+    throw std::invalid_argument("FitLine: needs one covariance per point");
+  return FitLine(points.data(), covariances.data(), points.size(), iterations);
+}
+
+Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, size_t n,
+             int iterations) {
+  if (n < 2) throw std::invalid_argument("FitLine: needs >= 2 points");
+  // Closed-form weighted TLS from moments about the first point (for conditioning):
+  // alpha = atan2(-2 Sxz, Szz - Sxx) / 2 minimises sum w (n^T (p - c))^2.
+  const Eigen::Vector2d o = points[0];
+  Line line;
+  Eigen::Vector2d nn(1, 0);
+  for (int it = 0; it <= iterations; ++it) {
+    double sw = 0, sx = 0, sz = 0, sxx = 0, sxz = 0, szz = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const double w = it == 0 ? 1.0 / covariances[i].trace() : 1.0 / nn.dot(covariances[i] * nn);
+      const double x = points[i].x() - o.x(), z = points[i].y() - o.y();
+      sw += w;
+      sx += w * x;
+      sz += w * z;
+      sxx += w * x * x;
+      sxz += w * x * z;
+      szz += w * z * z;
+    }
+    const double cx = sx / sw, cz = sz / sw;
+    const double mxx = sxx - sw * cx * cx, mxz = sxz - sw * cx * cz, mzz = szz - sw * cz * cz;
+    line.alpha_rad = 0.5 * std::atan2(-2 * mxz, mzz - mxx);
+    nn = line.Normal();
+    line.rho_m = nn.dot(Eigen::Vector2d(cx, cz) + o);
+    Normalise(&line.alpha_rad, &line.rho_m);
+    nn = line.Normal();
+  }
+  // Gauss-Newton on the whitened residuals e_i = (n^T p_i - rho) / s_i(alpha), s_i^2 = n^T S_i n:
+  // the weights depend on alpha, which the reweighted closed form ignores (and which biases it
+  // by the anisotropy of the noise).
+  Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
+  for (int step = 0; step < 10; ++step) {
+    const Eigen::Vector2d t = line.Direction();
+    nn = line.Normal();
+    info.setZero();
+    Eigen::Vector2d g = Eigen::Vector2d::Zero();
+    line.chi2 = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector2d sn = covariances[i] * nn;
+      const double inv_s2 = 1.0 / nn.dot(sn), inv_s = std::sqrt(inv_s2);
+      const double r = nn.dot(points[i]) - line.rho_m;
+      const double e = r * inv_s;
+      // de/dalpha = (t^T p) / s - r (t^T S n) / s^3
+      const Eigen::Vector2d j((t.dot(points[i]) - r * t.dot(sn) * inv_s2) * inv_s, -inv_s);
+      info += j * j.transpose();
+      g += j * e;
+      line.chi2 += e * e;
+    }
+    const Eigen::Vector2d delta = -info.ldlt().solve(g);
+    if (!delta.allFinite()) break;
+    line.alpha_rad += delta(0);
+    line.rho_m += delta(1);
+    Normalise(&line.alpha_rad, &line.rho_m);
+    // Converged when the step is small against the line's own uncertainty (whitened length
+    // below 0.01 standard deviations); the covariance is that of the point before the step.
+    if (delta.dot(info * delta) < 1e-4) break;
+  }
+  line.covariance = info.inverse();
+  return line;
+}
+
+double SameLineChi2(const Line& a, const Line& b) {
+  const Eigen::Vector2d d(WrapAngle(a.alpha_rad - b.alpha_rad), a.rho_m - b.rho_m);
+  const Eigen::Matrix2d s = a.covariance + b.covariance;
+  return d.dot(s.inverse() * d);
+}
+
+bool Intersect(const Line& l1, const Line& l2, Eigen::Vector2d* point,
+               Eigen::Matrix<double, 2, 4>* jacobian) {
+  Eigen::Matrix2d a;
+  a.row(0) = l1.Normal().transpose();
+  a.row(1) = l2.Normal().transpose();
+  const double det = a.determinant();  // sin(alpha2 - alpha1)
+  if (std::abs(det) < 1e-9) return false;
+  const Eigen::Matrix2d ai = a.inverse();
+  const Eigen::Vector2d p = ai * Eigen::Vector2d(l1.rho_m, l2.rho_m);
+  *point = p;
+  if (jacobian) {
+    // A p = b: dp = A^-1 (db - dA p); d(row i)/d alpha_i = t_i^T.
+    jacobian->col(0) = -ai.col(0) * l1.Direction().dot(p);
+    jacobian->col(1) = ai.col(0);
+    jacobian->col(2) = -ai.col(1) * l2.Direction().dot(p);
+    jacobian->col(3) = ai.col(1);
+  }
+  return true;
+}
+
+}  // namespace civnav::features
