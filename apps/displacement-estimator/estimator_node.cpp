@@ -240,8 +240,10 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   displacement::ModuleTracker& m = modules_[frame.module];
   if (first_utime_ < 0) first_utime_ = frame.utime;
   const double t_s = static_cast<double>(frame.utime - first_utime_) * 1e-6;
-  const std::string where =
-      "module " + std::to_string(frame.module) + " utime " + std::to_string(frame.utime);
+  // The frame's name in a message, built only when there is something to say.
+  const auto where = [&frame] {
+    return "module " + std::to_string(frame.module) + " utime " + std::to_string(frame.utime);
+  };
 
   // The first solve of each module starts from the configured start: its iterates are the
   // paper's Figure 6 (convergence.csv, convergence.png).
@@ -251,7 +253,7 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   solve_cpu_s_ += ThreadCpuSeconds() - cpu0;
   ++frames_;
   if (!step.finite) {  // the solver never does this; nothing NaN leaves
-    ctx.Count("nan_result", where + ": non-finite solve");
+    ctx.Count("nan_result", where() + ": non-finite solve");
     return;
   }
   const displacement::SolveSummary& sum = step.solve;
@@ -268,11 +270,11 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   // A usable solve may have located one spot as the frame's outlier and solved without it; an
   // unresolved outlier is published with its status (so a user sees it) but used by nothing.
   for (int idx : sum.rejected_spot_indices)
-    ctx.Count("gated_spot", where + ": " + SpotName(frame.observation.spots[idx]) +
+    ctx.Count("gated_spot", where() + ": " + SpotName(frame.observation.spots[idx]) +
                                 " located as the frame's outlier and left out of the solve");
   if (sum.status == displacement::SolveStatus::kUnresolvedOutlier)
     ctx.Count("unresolved_outlier",
-              where +
+              where() +
                   ": the frame fails the consistency test and its outlier cannot be located; "
                   "not used by the chain");
   ctx.Publish(
@@ -298,13 +300,13 @@ void EstimatorNode::Process(runtime::Context& ctx, const displacement::Frame& fr
   if (step.ekf_update) {
     const auto& u = *step.ekf_update;
     for (int idx : u.rejected_spot_indices)
-      ctx.Count("ekf_gated_spot", where + ": EKF: " + SpotName(frame.observation.spots[idx]) +
+      ctx.Count("ekf_gated_spot", where() + ": EKF: " + SpotName(frame.observation.spots[idx]) +
                                       " located as the innovation's outlier and left out");
     if (u.status == displacement::DisplacementEkf::UpdateStatus::kUnresolvedOutlier)
-      ctx.Count("ekf_unresolved_outlier", where + ": EKF: " + u.message + "; prediction only");
+      ctx.Count("ekf_unresolved_outlier", where() + ": EKF: " + u.message + "; prediction only");
   }
   if (step.ekf_restarted)
-    LogWarn(where + ": EKF re-initialised from the solve after " +
+    LogWarn(where() + ": EKF re-initialised from the solve after " +
             std::to_string(displacement::ModuleTracker::kMaxFailedUpdates) +
             " updates without a spot");
   if (step.tracked) {
