@@ -1,1 +1,1 @@
-civnav_add_program(civnav-import SOURCES main.cpp DEPS civnav::runtime civnav::displacement)
+civnav_add_program(civnav-import SOURCES main.cpp importer.cpp spots.cpp DEPS civnav::runtime civnav::displacement)
