@@ -24,6 +24,14 @@ const std::vector<Importer>& Importers() {
        "  CSV with header utime,module,screen,laser,u_m,v_m[,sigma_m] -> laser_spots_t\n"
        "  (default channel CIVNAV_SPOTS)\n",
        ImportSpots},
+      {"carmen",
+       "civnav-import carmen LOG --out URL|PATH [--channel NAME] [--truth-channel NAME]\n"
+       "                     [--flaser-max-range M]\n"
+       "  CARMEN log (ROBOTLASER1, FLASER; VERTEX2 corrected poses) -> one range_profile_t per\n"
+       "  laser record (default channel CIVNAV_RANGE_PROFILES, laser frame, beam index in column)\n"
+       "  and the corrected laser poses as pose2d_t (default GT_LASER_POSE); FLASER max range\n"
+       "  80 m unless given\n",
+       ImportCarmen},
   };
   return table;
 }

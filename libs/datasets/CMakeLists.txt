@@ -1,5 +1,6 @@
 # Readers of recorded datasets and file formats (no LCM): what the importers and tests share.
 civnav_add_library(datasets
   SOURCES
+    src/carmen.cpp
     src/files.cpp
     src/restamp.cpp)

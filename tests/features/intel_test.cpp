@@ -1,7 +1,7 @@
 // The extractor on the real Intel lab scans (CARMEN log with corrected poses): corners found in
 // a scan are found again in the next scans, after moving them by the corrected relative pose, far
-// more often than as many random profile points are. The log is parsed here (ROBOTLASER1 and
-// VERTEX2 lines only); the importer is a later slice.
+// more often than as many random profile points are. The log is read by the CARMEN reader that
+// civnav-import carmen uses.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -9,10 +9,10 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "civnav/datasets/carmen.h"
 #include "civnav/features/extractor.h"
 
 namespace civnav::features {
@@ -25,51 +25,26 @@ struct Scan {
   Eigen::Vector3d world_T_laser = Eigen::Vector3d::Zero();  // x, y, theta
 };
 
-// The i-th VERTEX2 pose is the corrected robot pose of the i-th ROBOTLASER1 record; the laser's
-// offset from the robot is the record's laser pose in its robot pose's frame.
+// Each laser record through the CARMEN reader (civnav/datasets/carmen.h), the importer's: the
+// i-th VERTEX2 is the corrected robot pose of the i-th record, composed with the laser's offset.
 std::vector<Scan> ReadIntel(const std::string& path) {
-  std::ifstream in(path);
+  const datasets::CarmenLog log = datasets::ReadCarmenLog(path);
   std::vector<Scan> scans;
-  std::vector<Eigen::Vector3d> vertices;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream s(line);
-    std::string tag;
-    s >> tag;
-    if (tag == "VERTEX2") {
-      int id;
-      Eigen::Vector3d v;
-      s >> id >> v.x() >> v.y() >> v.z();
-      vertices.push_back(v);
-    } else if (tag == "ROBOTLASER1") {
-      Scan scan;
-      int type, remission_mode, n;
-      double fov, max_range, accuracy;
-      s >> type >> scan.start >> fov >> scan.step >> max_range >> accuracy >> remission_mode >> n;
-      scan.beams = n;
-      for (int i = 0; i < n; ++i) {
-        double r;
-        s >> r;
-        ProfilePoint p = LidarPoint(r, scan.start + i * scan.step, i);
-        p.valid = r > 0 && r <= max_range;
-        scan.points.push_back(p);
-      }
-      int remissions;
-      s >> remissions;
-      for (int i = 0; i < remissions; ++i) {
-        double x;
-        s >> x;
-      }
-      Eigen::Vector3d laser, robot;
-      s >> laser.x() >> laser.y() >> laser.z() >> robot.x() >> robot.y() >> robot.z();
-      if (!s || vertices.size() != scans.size() + 1) return {};
-      const Eigen::Rotation2Dd rr(robot.z());
-      const Eigen::Vector2d off = rr.inverse() * (laser.head<2>() - robot.head<2>());
-      const Eigen::Vector3d& v = vertices.back();
-      const Eigen::Vector2d t = v.head<2>() + Eigen::Rotation2Dd(v.z()) * off;
-      scan.world_T_laser = {t.x(), t.y(), v.z() + laser.z() - robot.z()};
-      scans.push_back(scan);
+  if (log.vertices.size() != log.lasers.size()) return scans;
+  for (size_t i = 0; i < log.lasers.size(); ++i) {
+    const datasets::CarmenLaser& l = log.lasers[i];
+    Scan scan;
+    scan.start = l.start_angle_rad;
+    scan.step = l.angular_resolution_rad;
+    scan.beams = static_cast<int>(l.ranges_m.size());
+    for (int b = 0; b < scan.beams; ++b) {
+      ProfilePoint p = LidarPoint(l.ranges_m[b], l.Angle(b), b);
+      p.valid = l.HasReturn(b);
+      scan.points.push_back(p);
     }
+    const datasets::Pose2 w = log.CorrectedLaserPose(i);
+    scan.world_T_laser = {w.x, w.y, w.theta};
+    scans.push_back(scan);
   }
   return scans;
 }
