@@ -7,8 +7,10 @@ function(civnav_add_program_test name)
     ESTIMATOR_EXE="$<TARGET_FILE:displacement-estimator>"
     SIM_EXE="$<TARGET_FILE:civnav-sim>"
     EVAL_EXE="$<TARGET_FILE:civnav-eval>"
-    IMPORT_EXE="$<TARGET_FILE:civnav-import>")
-  add_dependencies(${name} displacement-estimator civnav-sim civnav-eval civnav-import)
+    IMPORT_EXE="$<TARGET_FILE:civnav-import>"
+    CORNERS_EXE="$<TARGET_FILE:corner-extractor>")
+  add_dependencies(${name} displacement-estimator civnav-sim civnav-eval civnav-import
+    corner-extractor)
 endfunction()
 
 # Integration tests of the programs through file:// LCM logs (and a UDP multicast smoke test in a
@@ -19,3 +21,7 @@ civnav_add_program_test(programs_test SOURCES programs_test.cpp
 # The runtime rules seen from the programs (a ~10 s lcm-logplayer pacing run among them).
 civnav_add_program_test(runtime_rules_programs_test SOURCES runtime_rules_test.cpp
   DEPS civnav::lcmtypes)
+
+# civnav-import carmen and corner-extractor (and the Intel lab log when present).
+civnav_add_program_test(corners_programs_test SOURCES corners_programs_test.cpp
+  DEPS civnav::lcmtypes civnav::core civnav::datasets)
