@@ -26,6 +26,40 @@ double LeavingAngle(const Line& line, const Eigen::Vector2d& corner,
   return std::atan2(t.y(), t.x());
 }
 
+// Weighted moments of points about a reference: sums of w, w d, w d d^T (d = p - reference).
+struct Moments {
+  double w = 0, x = 0, z = 0, xx = 0, xz = 0, zz = 0;
+  Moments Plus(double wk, const Eigen::Vector2d& d) const {
+    return {w + wk,
+            x + wk * d.x(),
+            z + wk * d.y(),
+            xx + wk * d.x() * d.x(),
+            xz + wk * d.x() * d.y(),
+            zz + wk * d.y() * d.y()};
+  }
+  Moments Minus(const Moments& m) const {
+    return {w - m.w, x - m.x, z - m.z, xx - m.xx, xz - m.xz, zz - m.zz};
+  }
+  // The closed-form weighted TLS line and its covariance: with the centroid c, the centred
+  // moments M and m_tt = t^T M t along the line, the information of (alpha, rho) is
+  // [[m_tt + w (t.c)^2, -w t.c], [-w t.c, w]], so var alpha = 1/m_tt, cov = (t.c)/m_tt,
+  // var rho = 1/w + (t.c)^2/m_tt.
+  civnav::features::Line Line(const Eigen::Vector2d& reference) const {
+    civnav::features::Line l;
+    const double cx = x / w, cz = z / w;
+    const double mxx = xx - w * cx * cx, mxz = xz - w * cx * cz, mzz = zz - w * cz * cz;
+    l.alpha_rad = 0.5 * std::atan2(-2 * mxz, mzz - mxx);
+    const Eigen::Vector2d c = reference + Eigen::Vector2d(cx, cz);
+    l.rho_m = std::cos(l.alpha_rad) * c.x() + std::sin(l.alpha_rad) * c.y();
+    Normalise(&l.alpha_rad, &l.rho_m);
+    const double st = std::sin(l.alpha_rad), ct = std::cos(l.alpha_rad);  // t = (-st, ct)
+    const double mtt = st * st * mxx - 2 * st * ct * mxz + ct * ct * mzz;
+    const double tc = -st * c.x() + ct * c.y();
+    l.covariance << 1 / mtt, tc / mtt, tc / mtt, 1 / w + tc * tc / mtt;
+    return l;
+  }
+};
+
 bool Finite(const Segment& s) {
   return std::isfinite(s.line.alpha_rad) && std::isfinite(s.line.rho_m) &&
          s.line.covariance.allFinite() && s.start.allFinite() && s.end.allFinite();
@@ -147,41 +181,52 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   ++summary_.processed;
   const ExtractorOptions& o = options_;
 
-  // Valid points, their positions, sigmas, covariances.
-  std::vector<int> idx;
+  // Valid points, their positions, sigmas, covariances, distances from the rays' origin.
+  std::vector<int>& idx = scratch_.idx;
+  idx.clear();
   for (size_t i = 0; i < profile.size(); ++i)
     if (profile[i].valid) idx.push_back(static_cast<int>(i));
   const int n = static_cast<int>(idx.size());
-  std::vector<Eigen::Vector2d> pos(n);
-  std::vector<Eigen::Matrix2d> cov(n);
-  std::vector<double> sigma(n), tau(n);
+  std::vector<Eigen::Vector2d>& pos = scratch_.pos;
+  std::vector<Eigen::Matrix2d>& cov = scratch_.cov;
+  std::vector<double>&sigma = scratch_.sigma, &inv_tau = scratch_.inv_tau, &range = scratch_.range;
+  pos.resize(n);
+  cov.resize(n);
+  sigma.resize(n);
+  inv_tau.resize(n);
+  range.resize(n);
   const Eigen::Vector2d origin = noise_.Origin();
   for (int k = 0; k < n; ++k) {
     const ProfilePoint& p = profile[idx[k]];
     pos[k] = Pos(p);
-    cov[k] = noise_.Covariance(p);
-    sigma[k] = noise_.Sigma(p);
-    tau[k] = std::max(o.split_c * sigma[k], o.split_floor_m);
+    range[k] = noise_.Describe(p, &sigma[k], &cov[k]);
+    inv_tau[k] = 1.0 / std::max(o.split_c * sigma[k], o.split_floor_m);
   }
 
-  // 1. Breakpoints: runs [run_lo, run_hi] of valid positions.
+  // 1. Breakpoints: runs [run_lo, run_hi] of valid positions. With a, b the two rays (lengths
+  // na, nb) and dphi between them, sin(lambda - dphi) = (sin(lambda) a.b - cos(lambda) |a x b|)
+  // / (na nb), so D_max's first term na sin(dphi) / sin(lambda - dphi) is
+  // na |a x b| / (sin(lambda) a.b - cos(lambda) |a x b|), and a denominator <= 0 is
+  // dphi >= lambda (no trigonometric calls, one division).
   std::vector<Piece> runs;
   int run_lo = 0;
   const double sin_lambda = std::sin(o.breakpoint_lambda_rad);
   const double cos_lambda = std::cos(o.breakpoint_lambda_rad);
+  const double ks = o.breakpoint_sigma_factor;
   for (int k = 1; k < n; ++k) {
     const Eigen::Vector2d a = pos[k - 1] - origin, b = pos[k] - origin;
-    const double na = a.norm(), nb = b.norm();
-    // The angle dphi between the rays, by its sine and cosine (no trigonometric calls).
-    const double sin_phi =
-        na > 0 && nb > 0 ? std::abs(a.x() * b.y() - a.y() * b.x()) / (na * nb) : 0;
-    const double cos_phi = na > 0 && nb > 0 ? a.dot(b) / (na * nb) : 1;
-    // sin(lambda - dphi) = sin(lambda) cos(dphi) - cos(lambda) sin(dphi) <= 0: dphi >= lambda.
-    const double sin_rest = sin_lambda * cos_phi - cos_lambda * sin_phi;
-    bool jump = sin_rest <= 0;
+    const double na = range[k - 1], nb = range[k];
+    double geometric = 0;
+    bool jump = false;
+    if (na > 0 && nb > 0) {
+      const double cross = std::abs(a.x() * b.y() - a.y() * b.x());
+      const double den = sin_lambda * a.dot(b) - cos_lambda * cross;
+      jump = den <= 0;
+      if (!jump) geometric = na * cross / den;
+    }
     if (!jump) {
       const double dmax =
-          na * sin_phi / sin_rest + o.breakpoint_sigma_factor * std::hypot(sigma[k - 1], sigma[k]);
+          geometric + ks * std::sqrt(sigma[k - 1] * sigma[k - 1] + sigma[k] * sigma[k]);
       jump = (pos[k] - pos[k - 1]).squaredNorm() > dmax * dmax;
     }
     if (jump) {
@@ -192,9 +237,9 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   }
   runs.push_back({run_lo, n - 1});
 
-  auto fit = [&](int lo, int hi) {
+  auto segment = [&](const Line& line, int lo, int hi) {
     Segment s;
-    s.line = FitLine(&pos[lo], &cov[lo], static_cast<size_t>(hi - lo + 1), o.fit_iterations);
+    s.line = line;
     s.first = idx[lo];
     s.last = idx[hi];
     s.points = hi - lo + 1;
@@ -206,6 +251,9 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   // Per run: pieces (valid positions), segments; runs_segments[r] = [first, end) in f.segments.
   std::vector<std::pair<int, int>> run_segments;
   std::vector<std::pair<int, int>> seg_range;  // valid positions of each segment
+  std::vector<double>& weight = scratch_.weight;
+  weight.resize(n);
+  std::vector<Moments> prefix;
   for (const Piece& run : runs) {
     // 2. Iterative end-point fit; split points are shared while splitting.
     std::vector<int> cuts{run.lo, run.hi};
@@ -221,7 +269,7 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       int best = -1;
       double best_ratio = 1.0;
       for (int k = pc.lo + 1; k < pc.hi; ++k) {
-        const double ratio = std::abs(nrm.dot(pos[k] - a)) / tau[k];
+        const double ratio = std::abs(nrm.dot(pos[k] - a)) * inv_tau[k];
         if (ratio > best_ratio) {
           best_ratio = ratio;
           best = k;
@@ -240,10 +288,31 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       const int hi = c + 2 == cuts.size() ? cuts[c + 1] : cuts[c + 1] - 1;
       if (hi - lo + 1 >= o.min_segment_points) pieces.push_back({lo, hi});
     }
+    // Trial fits in O(1) from running weighted moments: each point's weight is 1 / (n^T S n)
+    // with n the normal of its IEPF piece's chord (a first-pass normal; 1 / trace S for a point
+    // in no piece), prefix sums over the run, and the closed-form weighted TLS with its
+    // covariance from the moments (the Gauss-Newton information without the weights' own
+    // dependence on alpha). Merging and boundary refinement work on these; only the final
+    // segments get the full maximum-likelihood fit (FitLineFrom, started from the trial line).
+    for (int k = run.lo; k <= run.hi; ++k) weight[k] = 1.0 / cov[k].trace();
+    for (const Piece& pc : pieces) {
+      const Eigen::Vector2d d = pos[pc.hi] - pos[pc.lo];
+      const double len = d.norm();
+      if (!(len > 0)) continue;
+      const Eigen::Vector2d nrm(-d.y() / len, d.x() / len);
+      for (int k = pc.lo; k <= pc.hi; ++k) weight[k] = 1.0 / nrm.dot(cov[k] * nrm);
+    }
+    const Eigen::Vector2d ref = pos[run.lo];
+    prefix.assign(static_cast<size_t>(run.hi - run.lo + 2), Moments{});
+    for (int k = run.lo; k <= run.hi; ++k)
+      prefix[k - run.lo + 1] = prefix[k - run.lo].Plus(weight[k], pos[k] - ref);
+    auto trial = [&](int lo, int hi) {
+      return prefix[hi - run.lo + 1].Minus(prefix[lo - run.lo]).Line(ref);
+    };
     // A degenerate piece (e.g. coincident points) has no line: dropped and counted.
     std::vector<Segment> segs;
     for (size_t p = 0; p < pieces.size();) {
-      Segment s = fit(pieces[p].lo, pieces[p].hi);
+      Segment s = segment(trial(pieces[p].lo, pieces[p].hi), pieces[p].lo, pieces[p].hi);
       if (Finite(s)) {
         segs.push_back(s);
         ++p;
@@ -264,7 +333,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
         }
       }
       if (!(best_chi2 < merge_threshold_)) break;
-      const Segment m = fit(pieces[best].lo, pieces[best + 1].hi);
+      const Segment m = segment(trial(pieces[best].lo, pieces[best + 1].hi), pieces[best].lo,
+                                pieces[best + 1].hi);
       if (!Finite(m)) break;
       pieces[best].hi = pieces[best + 1].hi;
       pieces.erase(pieces.begin() + best + 1);
@@ -274,10 +344,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     // Boundary refinement: the split point of IEPF is the point farthest from a chord, not
     // necessarily the corner. Each boundary between adjacent pieces moves to the split k (within
     // refine_window points) that minimises the whitened squared distances of the points between
-    // to their pieces' lines (the lines before refinement); then each moved piece is refitted
-    // once (if a refit is degenerate, the run keeps its unrefined pieces). No point is dropped
+    // to their pieces' (trial) lines. No point is dropped
     // there.
-    const std::vector<Piece> unrefined = pieces;
     for (size_t s = 0; s + 1 < segs.size(); ++s) {
       Piece& a = pieces[s];
       Piece& b = pieces[s + 1];
@@ -310,17 +378,25 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       a.hi = best;
       b.lo = best + 1;
     }
-    std::vector<Segment> refined = segs;
-    bool finite = true;
-    for (size_t s = 0; s < segs.size() && finite; ++s) {
-      if (pieces[s].lo == unrefined[s].lo && pieces[s].hi == unrefined[s].hi) continue;
-      refined[s] = fit(pieces[s].lo, pieces[s].hi);
-      finite = Finite(refined[s]);
-    }
-    if (finite) {
-      segs.swap(refined);
-    } else {
-      pieces = unrefined;
+    // The final segments: the maximum-likelihood fit from the trial line of each piece.
+    {
+      size_t out = 0;
+      for (size_t s = 0; s < segs.size(); ++s) {
+        const Line start = trial(pieces[s].lo, pieces[s].hi);
+        const int count = pieces[s].hi - pieces[s].lo + 1;
+        Segment g = segment(
+            FitLineFrom(start, &pos[pieces[s].lo], &cov[pieces[s].lo], static_cast<size_t>(count)),
+            pieces[s].lo, pieces[s].hi);
+        if (!Finite(g)) {
+          ++summary_.degenerate;
+          continue;
+        }
+        segs[out] = g;
+        pieces[out] = pieces[s];
+        ++out;
+      }
+      segs.resize(out);
+      pieces.resize(out);
     }
     const int first = static_cast<int>(f.segments.size());
     for (size_t s = 0; s < segs.size(); ++s) {

@@ -60,13 +60,22 @@ Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, 
     Normalise(&line.alpha_rad, &line.rho_m);
     nn = line.Normal();
   }
+  return FitLineFrom(line, points, covariances, n);
+}
+
+Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
+                 const Eigen::Matrix2d* covariances, size_t n) {
+  if (n < 2) throw std::invalid_argument("FitLineFrom: needs >= 2 points");
+  Line line = start;
+  Eigen::Vector2d nn;
   // Gauss-Newton on the whitened residuals e_i = (n^T p_i - rho) / s_i(alpha), s_i^2 = n^T S_i n:
   // the weights depend on alpha, which the reweighted closed form ignores (and which biases it
   // by the anisotropy of the noise).
   Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
   for (int step = 0; step < 10; ++step) {
-    const Eigen::Vector2d t = line.Direction();
-    nn = line.Normal();
+    const double ca = std::cos(line.alpha_rad), sa = std::sin(line.alpha_rad);
+    nn = {ca, sa};
+    const Eigen::Vector2d t(-sa, ca);
     info.setZero();
     Eigen::Vector2d g = Eigen::Vector2d::Zero();
     line.chi2 = 0;

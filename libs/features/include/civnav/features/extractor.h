@@ -132,6 +132,14 @@ class Extractor {
   NoiseModel noise_;
   double merge_threshold_ = 0;
   ExtractorSummary summary_;
+  // Per-point buffers of Extract, kept between calls (no allocation per profile once warm).
+  struct Scratch {
+    std::vector<int> idx;
+    std::vector<Eigen::Vector2d> pos;
+    std::vector<Eigen::Matrix2d> cov;
+    std::vector<double> sigma, inv_tau, range, weight;
+  };
+  Scratch scratch_;
 };
 
 }  // namespace civnav::features

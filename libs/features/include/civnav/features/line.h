@@ -41,6 +41,12 @@ Line FitLine(const std::vector<Eigen::Vector2d>& points,
 Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, size_t n,
              int iterations = 0);
 
+/// The maximum-likelihood fit (Gauss-Newton, as FitLine) started from `start` (alpha, rho) instead
+/// of the closed form: for a caller that has a good start already (the extractor's trial fits
+/// from running moments).
+Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
+                 const Eigen::Matrix2d* covariances, size_t n);
+
 /// Puts (alpha, rho) into normal form (rho >= 0, alpha in (-pi, pi]).
 void Normalise(double* alpha_rad, double* rho_m);
 /// An angle wrapped to (-pi, pi].

@@ -55,6 +55,9 @@ struct NoiseModel {
   double Sigma(const ProfilePoint& p) const;
   /// The point's 2x2 covariance in (x_p, z_p).
   Eigen::Matrix2d Covariance(const ProfilePoint& p) const;
+  /// Sigma and Covariance at once; returns the point's distance from Origin() (one square root
+  /// for the three: the extractor's per-point pass).
+  double Describe(const ProfilePoint& p, double* sigma, Eigen::Matrix2d* covariance) const;
 
   /// False with a message naming the field, its value and the violated constraint.
   bool IsValid(std::string* error) const;
