@@ -1,7 +1,12 @@
 // Profiles per second through features::Extractor, one thread, on the constructed room of the
-// tests: a 640-column structured-light profile (back wall at 2 m) and a 361-beam lidar scan.
+// tests: a 640-column structured-light profile (back wall at 2 m) and a 361-beam lidar scan; and
+// on the real scans of the Intel lab (180 beams, every one of the 2,672 in turn, with the noise
+// model of config/corners_lidar.ini) when CIVNAV_DATA_DIR/scans/intel-lab.log is present.
 #include <benchmark/benchmark.h>
 
+#include <fstream>
+
+#include "civnav/datasets/carmen.h"
 #include "civnav/features/extractor.h"
 #include "rooms.h"
 
@@ -41,6 +46,24 @@ void BM_Lidar361(benchmark::State& state) {
   Run(state, &ex, scans);
 }
 BENCHMARK(BM_Lidar361);
+
+void BM_IntelLab180(benchmark::State& state) {
+  const std::string path = std::string(CIVNAV_DATA_DIR) + "/scans/intel-lab.log";
+  if (!std::ifstream(path)) {
+    state.SkipWithError((path + " is absent").c_str());
+    return;
+  }
+  std::vector<std::vector<ProfilePoint>> scans;
+  for (const datasets::CarmenLaser& l : datasets::ReadCarmenLog(path).lasers) {
+    std::vector<ProfilePoint> points;  // the returns, as civnav-import carmen publishes them
+    for (int b = 0; b < static_cast<int>(l.ranges_m.size()); ++b)
+      if (l.HasReturn(b)) points.push_back(LidarPoint(l.ranges_m[b], l.Angle(b), b));
+    scans.push_back(points);
+  }
+  Extractor ex(ExtractorOptions(), NoiseModel::Lidar(0.005, 0.002, 0.01));
+  Run(state, &ex, scans);
+}
+BENCHMARK(BM_IntelLab180);
 
 }  // namespace
 }  // namespace civnav::features
