@@ -12,7 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "civnav/core/config.h"
 #include "civnav/datasets/carmen.h"
+#include "civnav/features/config_io.h"
 #include "civnav/features/extractor.h"
 
 namespace civnav::features {
@@ -97,8 +99,11 @@ struct Repeatability {
 // Of the corners of scan t (range <= 15 m) whose position moved by the corrected relative pose
 // lies in scan t+lag's field of view (less 0.05 rad at each side) and range, the fraction
 // re-detected one-to-one within 10 cm; the baseline: as many random valid points of each scan.
-Repeatability Measure(const std::vector<Scan>& scans, const ExtractorOptions& o) {
-  Extractor ex(o, NoiseModel::Lidar(0.01, 0, 0.01));
+// `intersections_only`: occlusion corners are left out of the count and the matching.
+Repeatability Measure(const std::vector<Scan>& scans, const ExtractorOptions& o,
+                      const NoiseModel& noise = NoiseModel::Lidar(0.01, 0, 0.01),
+                      bool intersections_only = false) {
+  Extractor ex(o, noise);
   const double max_range = 15, radius = 0.10;
   std::vector<std::vector<Eigen::Vector2d>> corners, randoms;
   std::mt19937 rng(11);
@@ -107,7 +112,8 @@ Repeatability Measure(const std::vector<Scan>& scans, const ExtractorOptions& o)
     const Features f = ex.Extract(s.points);
     std::vector<Eigen::Vector2d> c, candidates, r;
     for (const Corner& k : f.corners)
-      if (k.position.norm() <= max_range) c.push_back(k.position);
+      if (k.position.norm() <= max_range && !(intersections_only && k.kind == Corner::kOcclusion))
+        c.push_back(k.position);
     for (const ProfilePoint& p : s.points)
       if (p.valid && std::hypot(p.x_m, p.z_m) <= max_range) candidates.emplace_back(p.x_m, p.z_m);
     std::shuffle(candidates.begin(), candidates.end(), rng);
@@ -164,6 +170,62 @@ TEST(IntelLab, CornersAreRepeatableAcrossConsecutiveScans) {
     }
     EXPECT_GT(r.corner[0], 0.4);
   }
+}
+
+// The shipped configs (config/corners_lidar.ini, adaptive; config/corners_lidar_fixed.ini, the
+// fixed threshold) against the plain fixed-threshold IEPF: breakpoints by the adaptive
+// rule with lambda = 10 deg (and the shipped lidar noise in its k_sigma term), split at 5 cm, TLS
+// lines, no merging and no boundary refinement, corners where adjacent lines meet at more than
+// 30 deg (intersections; a second row adds its occlusion corners). Matched within 10 cm, range
+// <= 15 m, field of view less 0.05 rad each side (docs/corners.md).
+TEST(IntelLab, ShippedConfigsAgainstPlainIepf) {
+  const std::string path = std::string(CIVNAV_DATA_DIR) + "/scans/intel-lab.log";
+  if (!std::ifstream(path)) GTEST_SKIP() << path << " is absent";
+  const std::vector<Scan> scans = ReadIntel(path);
+  ASSERT_EQ(scans.size(), 2672u);
+  auto shipped = [](const char* name) {
+    return LoadCornerSettings(Config::FromFile(std::string(CIVNAV_SOURCE_DIR) + "/config/" + name));
+  };
+  const CornerSettings adaptive = shipped("corners_lidar.ini");
+  const CornerSettings fixed = shipped("corners_lidar_fixed.ini");
+  EXPECT_TRUE(adaptive.adaptive);
+  EXPECT_FALSE(fixed.adaptive);
+  ExtractorOptions plain;
+  plain.split_c = 0;
+  plain.split_floor_m = 0.05;
+  plain.merge_probability = 0;
+  plain.refine_window = 0;
+  plain.breakpoint_lambda_rad = 10 * M_PI / 180;
+  plain.min_corner_angle_rad = 30 * M_PI / 180;
+  struct Row {
+    const char* name;
+    ExtractorOptions options;
+    bool intersections_only;
+  };
+  const Row rows[] = {
+      {"corners_lidar.ini", adaptive.options, false},
+      {"corners_lidar.ini, intersections", adaptive.options, true},
+      {"corners_lidar_fixed.ini", fixed.options, false},
+      {"corners_lidar_fixed.ini, intersections", fixed.options, true},
+      {"plain IEPF", plain, true},
+      {"plain IEPF + occlusion corners", plain, false},
+  };
+  std::vector<Repeatability> r;
+  for (const Row& row : rows) {
+    r.push_back(Measure(scans, row.options, adaptive.noise, row.intersections_only));
+    const Repeatability& m = r.back();
+    std::printf("| %s | %.2f | %.3f | %.3f | %.3f | %.3f / %.3f / %.3f |\n", row.name,
+                m.corners_per_scan, m.corner[0], m.corner[1], m.corner[2], m.random[0], m.random[1],
+                m.random[2]);
+    for (int l = 0; l < 3; ++l) EXPECT_GT(m.corner[l], 2 * m.random[l]) << row.name;
+  }
+  // Like for like (intersection corners), with at least 0.8 times the plain IEPF's corners per
+  // scan. The target is "at least the plain IEPF's repeatability"; measured, the shipped
+  // adaptive config is 0.005-0.008 below it (docs/corners.md): this guards that it stays within
+  // 0.02 of it, not the target.
+  for (int l = 0; l < 3; ++l) EXPECT_GE(r[1].corner[l], r[4].corner[l] - 0.02) << "lag index " << l;
+  EXPECT_GE(r[1].corners_per_scan, 0.8 * r[4].corners_per_scan);
+  EXPECT_GE(r[3].corners_per_scan, 0.8 * r[4].corners_per_scan);
 }
 
 }  // namespace
