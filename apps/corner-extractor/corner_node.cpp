@@ -139,8 +139,9 @@ void CornerNode::Finish(runtime::Context& ctx) {
 }
 
 // Each plotted profile: its valid points, the segments, the corners, and each corner's visible
-// arms (0.15 m along theta1 / theta2), in the profile frame with equal aspect.
+// arms (kArm along theta1 / theta2), in the profile frame with equal aspect.
 void CornerNode::WritePlots() const {
+  const double kArm = 0.3;  // metres
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::filesystem::path dir(options_.results_dir);
   for (const Plotted& p : plotted_) {
@@ -165,6 +166,7 @@ void CornerNode::WritePlots() const {
       seg.y.insert(seg.y.end(), {s.start.y(), s.end.y(), nan});
     }
     plot::Series arms = NamedSeries("corner arms", plot::Style::kLine, 3);
+    arms.line_width = 3;
     plot::Series cor = NamedSeries("corners", plot::Style::kPoints, 1);
     cor.marker_size = 5;
     for (const features::Corner& c : p.features.corners) {
@@ -173,8 +175,8 @@ void CornerNode::WritePlots() const {
       for (int side = 0; side < 2; ++side) {
         if (side == 0 ? c.wild1 : c.wild2) continue;
         const double t = side == 0 ? c.theta1_rad : c.theta2_rad;
-        arms.x.insert(arms.x.end(), {c.position.x(), c.position.x() + 0.15 * std::cos(t), nan});
-        arms.y.insert(arms.y.end(), {c.position.y(), c.position.y() + 0.15 * std::sin(t), nan});
+        arms.x.insert(arms.x.end(), {c.position.x(), c.position.x() + kArm * std::cos(t), nan});
+        arms.y.insert(arms.y.end(), {c.position.y(), c.position.y() + kArm * std::sin(t), nan});
       }
     }
     ax.series = {pts, seg, arms, cor};
