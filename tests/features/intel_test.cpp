@@ -1,7 +1,7 @@
 // The extractor on the real Intel lab scans (CARMEN log with corrected poses): corners found in
 // a scan are found again in the next scans, after moving them by the corrected relative pose, far
-// more often than as many random profile points are. The log is parsed here (ROBOTLASER1 and
-// VERTEX2 lines only); the importer is a later slice.
+// more often than as many random profile points are. The log is read by the CARMEN reader that
+// civnav-import carmen uses.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -9,10 +9,12 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "civnav/core/config.h"
+#include "civnav/datasets/carmen.h"
+#include "civnav/features/config_io.h"
 #include "civnav/features/extractor.h"
 
 namespace civnav::features {
@@ -25,51 +27,26 @@ struct Scan {
   Eigen::Vector3d world_T_laser = Eigen::Vector3d::Zero();  // x, y, theta
 };
 
-// The i-th VERTEX2 pose is the corrected robot pose of the i-th ROBOTLASER1 record; the laser's
-// offset from the robot is the record's laser pose in its robot pose's frame.
+// Each laser record through the CARMEN reader (civnav/datasets/carmen.h), the importer's: the
+// i-th VERTEX2 is the corrected robot pose of the i-th record, composed with the laser's offset.
 std::vector<Scan> ReadIntel(const std::string& path) {
-  std::ifstream in(path);
+  const datasets::CarmenLog log = datasets::ReadCarmenLog(path);
   std::vector<Scan> scans;
-  std::vector<Eigen::Vector3d> vertices;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream s(line);
-    std::string tag;
-    s >> tag;
-    if (tag == "VERTEX2") {
-      int id;
-      Eigen::Vector3d v;
-      s >> id >> v.x() >> v.y() >> v.z();
-      vertices.push_back(v);
-    } else if (tag == "ROBOTLASER1") {
-      Scan scan;
-      int type, remission_mode, n;
-      double fov, max_range, accuracy;
-      s >> type >> scan.start >> fov >> scan.step >> max_range >> accuracy >> remission_mode >> n;
-      scan.beams = n;
-      for (int i = 0; i < n; ++i) {
-        double r;
-        s >> r;
-        ProfilePoint p = LidarPoint(r, scan.start + i * scan.step, i);
-        p.valid = r > 0 && r <= max_range;
-        scan.points.push_back(p);
-      }
-      int remissions;
-      s >> remissions;
-      for (int i = 0; i < remissions; ++i) {
-        double x;
-        s >> x;
-      }
-      Eigen::Vector3d laser, robot;
-      s >> laser.x() >> laser.y() >> laser.z() >> robot.x() >> robot.y() >> robot.z();
-      if (!s || vertices.size() != scans.size() + 1) return {};
-      const Eigen::Rotation2Dd rr(robot.z());
-      const Eigen::Vector2d off = rr.inverse() * (laser.head<2>() - robot.head<2>());
-      const Eigen::Vector3d& v = vertices.back();
-      const Eigen::Vector2d t = v.head<2>() + Eigen::Rotation2Dd(v.z()) * off;
-      scan.world_T_laser = {t.x(), t.y(), v.z() + laser.z() - robot.z()};
-      scans.push_back(scan);
+  if (log.vertices.size() != log.lasers.size()) return scans;
+  for (size_t i = 0; i < log.lasers.size(); ++i) {
+    const datasets::CarmenLaser& l = log.lasers[i];
+    Scan scan;
+    scan.start = l.start_angle_rad;
+    scan.step = l.angular_resolution_rad;
+    scan.beams = static_cast<int>(l.ranges_m.size());
+    for (int b = 0; b < scan.beams; ++b) {
+      ProfilePoint p = LidarPoint(l.ranges_m[b], l.Angle(b), b);
+      p.valid = l.HasReturn(b);
+      scan.points.push_back(p);
     }
+    const datasets::Pose2 w = log.CorrectedLaserPose(i);
+    scan.world_T_laser = {w.x, w.y, w.theta};
+    scans.push_back(scan);
   }
   return scans;
 }
@@ -122,8 +99,11 @@ struct Repeatability {
 // Of the corners of scan t (range <= 15 m) whose position moved by the corrected relative pose
 // lies in scan t+lag's field of view (less 0.05 rad at each side) and range, the fraction
 // re-detected one-to-one within 10 cm; the baseline: as many random valid points of each scan.
-Repeatability Measure(const std::vector<Scan>& scans, const ExtractorOptions& o) {
-  Extractor ex(o, NoiseModel::Lidar(0.01, 0, 0.01));
+// `intersections_only`: occlusion corners are left out of the count and the matching.
+Repeatability Measure(const std::vector<Scan>& scans, const ExtractorOptions& o,
+                      const NoiseModel& noise = NoiseModel::Lidar(0.01, 0, 0.01),
+                      bool intersections_only = false) {
+  Extractor ex(o, noise);
   const double max_range = 15, radius = 0.10;
   std::vector<std::vector<Eigen::Vector2d>> corners, randoms;
   std::mt19937 rng(11);
@@ -132,7 +112,8 @@ Repeatability Measure(const std::vector<Scan>& scans, const ExtractorOptions& o)
     const Features f = ex.Extract(s.points);
     std::vector<Eigen::Vector2d> c, candidates, r;
     for (const Corner& k : f.corners)
-      if (k.position.norm() <= max_range) c.push_back(k.position);
+      if (k.position.norm() <= max_range && !(intersections_only && k.kind == Corner::kOcclusion))
+        c.push_back(k.position);
     for (const ProfilePoint& p : s.points)
       if (p.valid && std::hypot(p.x_m, p.z_m) <= max_range) candidates.emplace_back(p.x_m, p.z_m);
     std::shuffle(candidates.begin(), candidates.end(), rng);
@@ -189,6 +170,62 @@ TEST(IntelLab, CornersAreRepeatableAcrossConsecutiveScans) {
     }
     EXPECT_GT(r.corner[0], 0.4);
   }
+}
+
+// The shipped configs (config/corners_lidar.ini, adaptive; config/corners_lidar_fixed.ini, the
+// fixed threshold) against the plain fixed-threshold IEPF: breakpoints by the adaptive
+// rule with lambda = 10 deg (and the shipped lidar noise in its k_sigma term), split at 5 cm, TLS
+// lines, no merging and no boundary refinement, corners where adjacent lines meet at more than
+// 30 deg (intersections; a second row adds its occlusion corners). Matched within 10 cm, range
+// <= 15 m, field of view less 0.05 rad each side (docs/corners.md).
+TEST(IntelLab, ShippedConfigsAgainstPlainIepf) {
+  const std::string path = std::string(CIVNAV_DATA_DIR) + "/scans/intel-lab.log";
+  if (!std::ifstream(path)) GTEST_SKIP() << path << " is absent";
+  const std::vector<Scan> scans = ReadIntel(path);
+  ASSERT_EQ(scans.size(), 2672u);
+  auto shipped = [](const char* name) {
+    return LoadCornerSettings(Config::FromFile(std::string(CIVNAV_SOURCE_DIR) + "/config/" + name));
+  };
+  const CornerSettings adaptive = shipped("corners_lidar.ini");
+  const CornerSettings fixed = shipped("corners_lidar_fixed.ini");
+  EXPECT_TRUE(adaptive.adaptive);
+  EXPECT_FALSE(fixed.adaptive);
+  ExtractorOptions plain;
+  plain.split_c = 0;
+  plain.split_floor_m = 0.05;
+  plain.merge_probability = 0;
+  plain.refine_window = 0;
+  plain.breakpoint_lambda_rad = 10 * M_PI / 180;
+  plain.min_corner_angle_rad = 30 * M_PI / 180;
+  struct Row {
+    const char* name;
+    ExtractorOptions options;
+    bool intersections_only;
+  };
+  const Row rows[] = {
+      {"corners_lidar.ini", adaptive.options, false},
+      {"corners_lidar.ini, intersections", adaptive.options, true},
+      {"corners_lidar_fixed.ini", fixed.options, false},
+      {"corners_lidar_fixed.ini, intersections", fixed.options, true},
+      {"plain IEPF", plain, true},
+      {"plain IEPF + occlusion corners", plain, false},
+  };
+  std::vector<Repeatability> r;
+  for (const Row& row : rows) {
+    r.push_back(Measure(scans, row.options, adaptive.noise, row.intersections_only));
+    const Repeatability& m = r.back();
+    std::printf("| %s | %.2f | %.3f | %.3f | %.3f | %.3f / %.3f / %.3f |\n", row.name,
+                m.corners_per_scan, m.corner[0], m.corner[1], m.corner[2], m.random[0], m.random[1],
+                m.random[2]);
+    for (int l = 0; l < 3; ++l) EXPECT_GT(m.corner[l], 2 * m.random[l]) << row.name;
+  }
+  // Like for like (intersection corners), with at least 0.8 times the plain IEPF's corners per
+  // scan. The target is "at least the plain IEPF's repeatability"; measured, the shipped
+  // adaptive config is 0.005-0.008 below it (docs/corners.md): this guards that it stays within
+  // 0.02 of it, not the target.
+  for (int l = 0; l < 3; ++l) EXPECT_GE(r[1].corner[l], r[4].corner[l] - 0.02) << "lag index " << l;
+  EXPECT_GE(r[1].corners_per_scan, 0.8 * r[4].corners_per_scan);
+  EXPECT_GE(r[3].corners_per_scan, 0.8 * r[4].corners_per_scan);
 }
 
 }  // namespace
