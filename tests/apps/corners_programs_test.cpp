@@ -207,8 +207,12 @@ TEST(CornerPrograms, ImportThenExtractFindsTheRoomCornersAndCountsEveryScan) {
     ++lists;
     for (const auto& k : m.corners) {
       EXPECT_TRUE(std::isfinite(k.theta1_rad) && std::isfinite(k.theta2_rad));
-      if (k.flags & civnav::corner_t::WILDCARD_1) EXPECT_EQ(k.theta1_rad, 0.0);
-      if (k.flags & civnav::corner_t::WILDCARD_2) EXPECT_EQ(k.theta2_rad, 0.0);
+      if (k.flags & civnav::corner_t::WILDCARD_1) {
+        EXPECT_EQ(k.theta1_rad, 0.0);
+      }
+      if (k.flags & civnav::corner_t::WILDCARD_2) {
+        EXPECT_EQ(k.theta2_rad, 0.0);
+      }
     }
   }
   EXPECT_EQ(lists, 4);
