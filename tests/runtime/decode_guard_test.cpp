@@ -97,8 +97,9 @@ TEST(DecodeGuard, HugeImageByteCountFails) {
   img.data = {1, 2, 3, 4};
   std::vector<uint8_t> buf(img.getEncodedSize());
   ASSERT_GT(img.encode(buf.data(), 0, static_cast<int>(buf.size())), 0);
-  // size field: hash 8, utime 8, source 4+2, module 4, width 4, height 4, stride 4, format 1.
-  PutBigEndian(&buf, 8 + 8 + 6 + 4 + 4 + 4 + 4 + 1, 0x7fffffff, 4);
+  // size field: hash 8, utime 8, source 4+2, file_name 4+1, module 4, width 4, height 4,
+  // stride 4, format 1.
+  PutBigEndian(&buf, 8 + 8 + 6 + 5 + 4 + 4 + 4 + 4 + 1, 0x7fffffff, 4);
   civnav::image_t out;
   EXPECT_LT(out.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
   EXPECT_LT(out.data.capacity(), 1000u);

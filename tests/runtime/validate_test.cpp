@@ -78,6 +78,53 @@ TEST(Validate, ImageSizesMustAgree) {
   EXPECT_EQ(RejectionKind(Validate(img)), "value");
 }
 
+TEST(Validate, CompressedImagesCarryTheirFileAndNoStride) {
+  image_t img{};
+  img.utime = 1;
+  img.width = 640;
+  img.height = 480;
+  img.row_stride = 0;
+  img.pixel_format = image_t::PIXEL_JPEG;
+  img.data.assign(100, 0xff);  // whether it decodes is the reader's check
+  img.size = 100;
+  EXPECT_EQ(Validate(img), "");
+  img.pixel_format = image_t::PIXEL_PNG;
+  EXPECT_EQ(Validate(img), "");
+  img.row_stride = 640;
+  EXPECT_EQ(RejectionKind(Validate(img)), "size");
+  img.row_stride = 0;
+  img.data.clear();
+  img.size = 0;
+  EXPECT_EQ(RejectionKind(Validate(img)), "size");
+  img.width = 0;
+  EXPECT_EQ(RejectionKind(Validate(img)), "value");
+}
+
+TEST(Validate, RangeProfilePointsAreFiniteAndFewerThanColumns) {
+  range_profile_t p{};
+  p.utime = 1;
+  p.columns = 2;
+  p.points.resize(2);
+  p.n_points = 2;
+  EXPECT_EQ(Validate(p), "");
+  p.columns = 0;  // not stated (a lidar importer may leave it)
+  EXPECT_EQ(Validate(p), "");
+  p.columns = 1;
+  EXPECT_EQ(RejectionKind(Validate(p)), "value");
+  p.columns = 2;
+  p.points[1].v_px = std::nan("");
+  EXPECT_EQ(RejectionKind(Validate(p)), "nan");
+  p.points[1].v_px = 3;
+  p.points[0].Y_m = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(RejectionKind(Validate(p)), "nan");
+  p.points[0].Y_m = 0;
+  p.points[0].width_px = std::nanf("");
+  EXPECT_EQ(RejectionKind(Validate(p)), "nan");
+  p.points[0].width_px = 3;
+  p.points[0].resolution_m = -1;
+  EXPECT_EQ(RejectionKind(Validate(p)), "value");
+}
+
 TEST(Validate, NegativeUtimeIsValue) {
   odometry_t o{};
   o.utime = -5;

@@ -52,7 +52,8 @@ std::string Validate(const image_t& m) {
   Checker c;
   c.Utime(m.utime);
   c.Length(m.size, m.data, "data");
-  int bpp = 0;
+  int bpp = 0;  // 0: a compressed format
+  bool known = true;
   switch (m.pixel_format) {
     case image_t::PIXEL_GRAY8:
       bpp = 1;
@@ -64,11 +65,22 @@ std::string Validate(const image_t& m) {
     case image_t::PIXEL_GRAY16:
       bpp = 2;
       break;
+    case image_t::PIXEL_JPEG:
+    case image_t::PIXEL_PNG:
+      break;
     default:
+      known = false;
       c.Require(false, "unknown pixel_format " + std::to_string(m.pixel_format));
   }
   c.Require(m.width > 0 && m.height > 0 && m.width <= 65536 && m.height <= 65536,
             "impossible image size " + std::to_string(m.width) + "x" + std::to_string(m.height));
+  if (c.ok() && known && bpp == 0) {
+    // Compressed: the whole file; whether it decodes to width x height is the reader's check.
+    if (m.row_stride != 0)
+      return "size: a compressed image has row_stride 0, not " + std::to_string(m.row_stride);
+    if (m.size <= 0) return "size: a compressed image has no bytes";
+    return c.reason();
+  }
   if (c.ok()) {
     const long long min_stride = static_cast<long long>(m.width) * bpp;
     c.Require(m.row_stride >= min_stride, "row_stride " + std::to_string(m.row_stride) +
@@ -84,11 +96,21 @@ std::string Validate(const range_profile_t& m) {
   Checker c;
   c.Utime(m.utime);
   c.Length(m.n_points, m.points, "points");
+  c.Require(m.columns >= 0, "negative columns " + std::to_string(m.columns));
+  c.Require(m.columns == 0 || m.n_points <= m.columns,
+            std::to_string(m.n_points) + " points from " + std::to_string(m.columns) + " columns");
   for (const auto& p : m.points) {
+    c.Finite(p.u_px, "points.u_px");
+    c.Finite(p.v_px, "points.v_px");
+    c.Finite(p.X_m, "points.X_m");
+    c.Finite(p.Y_m, "points.Y_m");
+    c.Finite(p.Z_m, "points.Z_m");
     c.Finite(p.x_m, "points.x_m");
     c.Finite(p.z_m, "points.z_m");
     c.Finite(p.resolution_m, "points.resolution_m");
     c.Finite(p.quality, "points.quality");
+    c.Finite(p.peak_contrast, "points.peak_contrast");
+    c.Finite(p.width_px, "points.width_px");
     c.Require(p.resolution_m >= 0, "negative points.resolution_m");
   }
   return c.reason();
