@@ -979,4 +979,37 @@ void SavePng(const Axes& axes, const std::string& path) {
   SavePng(f, path);
 }
 
+void SaveImagePng(const ImageOverlay& o, const std::string& path) {
+  if (o.data == nullptr || o.width <= 0 || o.height <= 0 || (o.channels != 1 && o.channels != 3) ||
+      o.stride < o.width * o.channels) {
+    Fail("image for '" + path + "': invalid image (size, channels or stride)");
+  }
+  if (o.width > 16000 || o.height > 16000 || long(o.width) * o.height > 16'000'000L) {
+    Fail("image for '" + path + "': image size " + std::to_string(o.width) + "x" +
+         std::to_string(o.height) + " out of range (at most 16000 per side and 16 Mpixel)");
+  }
+  const cv::Mat src(o.height, o.width, o.channels == 1 ? CV_8UC1 : CV_8UC3,
+                    const_cast<unsigned char*>(o.data), static_cast<size_t>(o.stride));
+  cv::Mat colour;
+  if (o.channels == 1)
+    cv::cvtColor(src, colour, cv::COLOR_GRAY2BGR);
+  else
+    colour = src;
+  // WritePng reduces by kSs (area): enlarge by pixel replication so that the image comes back
+  // unchanged, and draw each point as one whole output pixel.
+  cv::Mat m;
+  cv::resize(colour, m, cv::Size(o.width * kSs, o.height * kSs), 0, 0, cv::INTER_NEAREST);
+  const Rgb c = PaletteColor(o.color);
+  const cv::Scalar bgr(c.b, c.g, c.r);
+  for (const auto& p : o.points) {
+    if (!std::isfinite(p.first) || !std::isfinite(p.second)) continue;
+    const long x = std::lround(p.first), y = std::lround(p.second);
+    if (x < 0 || y < 0 || x >= o.width || y >= o.height) continue;
+    cv::rectangle(m, cv::Rect(int(x) * kSs, int(y) * kSs, kSs, kSs), bgr, cv::FILLED);
+  }
+  const std::string title = Ascii(o.title);
+  if (!title.empty()) PutText(m, title, 6, 6, kTickFont, bgr, 0.0, 0.0);
+  WritePng(m, path);
+}
+
 }  // namespace civnav::plot

@@ -52,6 +52,20 @@ struct Figure {
 void SavePng(const Figure& fig, const std::string& path);
 void SavePng(const Axes& axes, const std::string& path);  // one panel of 900 x 360 pixels
 
+// A camera image with points drawn on it (e.g. the detected stripe centres), written as a PNG
+// of the image's own size. `data` is 8-bit grey (channels 1) or BGR (channels 3), row v at
+// data + v * stride; each point (x, y) in pixel coordinates (pixel centres at integers) is drawn as
+// the pixel nearest it in palette colour `color`, points outside the image and non-finite ones
+// are skipped. Throws std::runtime_error for an invalid image or an unwritable path.
+struct ImageOverlay {
+  int width = 0, height = 0, channels = 1, stride = 0;
+  const unsigned char* data = nullptr;
+  std::vector<std::pair<double, double>> points;
+  int color = 0;
+  std::string title;  // drawn in the top-left corner when not empty
+};
+void SaveImagePng(const ImageOverlay& overlay, const std::string& path);
+
 // The fixed colour-blind-safe palette (Okabe-Ito): blue, vermillion, bluish green, orange,
 // reddish purple, sky blue, black, yellow. PaletteColor wraps any index (negative too).
 struct Rgb {
