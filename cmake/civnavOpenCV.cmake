@@ -26,3 +26,13 @@ else()
   endforeach()
 endif()
 add_library(civnav::opencv ALIAS civnav_opencv)
+
+# civnav::opencv_videoio: OpenCV's video reading (libopencv-videoio-dev), for the readers of video
+# files (libs/datasets) only.
+find_library(CIVNAV_OPENCV_videoio opencv_videoio)
+if(NOT CIVNAV_OPENCV_videoio)
+  message(FATAL_ERROR "libopencv_videoio not found (Debian: apt-get install libopencv-videoio-dev)")
+endif()
+add_library(civnav_opencv_videoio INTERFACE)
+target_link_libraries(civnav_opencv_videoio INTERFACE civnav_opencv ${CIVNAV_OPENCV_videoio})
+add_library(civnav::opencv_videoio ALIAS civnav_opencv_videoio)

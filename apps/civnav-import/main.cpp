@@ -24,6 +24,14 @@ const std::vector<Importer>& Importers() {
        "  CSV with header utime,module,screen,laser,u_m,v_m[,sigma_m] -> laser_spots_t\n"
        "  (default channel CIVNAV_SPOTS)\n",
        ImportSpots},
+      {"images",
+       "civnav-import images FOLDER_OR_FILES_OR_VIDEO... --out URL|PATH [--fps F]\n"
+       "                     [--start-utime U] [--source NAME] [--channel NAME]\n"
+       "  a folder (naturally sorted), image files (in the order given) or a video -> image_t,\n"
+       "  utime = U + i*1e6/F (defaults 0 and 10 Hz), source NAME (default camera), each image's\n"
+       "  file name in file_name; JPEG/PNG as they are, others raw GRAY8/BGR8\n"
+       "  (default channel CIVNAV_STRIPE_IMAGES)\n",
+       ImportImages},
   };
   return table;
 }

@@ -2,4 +2,6 @@
 civnav_add_library(datasets
   SOURCES
     src/files.cpp
-    src/restamp.cpp)
+    src/images.cpp
+    src/restamp.cpp
+  PRIVATE_DEPS civnav::opencv_videoio)
