@@ -7,8 +7,10 @@ function(civnav_add_program_test name)
     ESTIMATOR_EXE="$<TARGET_FILE:displacement-estimator>"
     SIM_EXE="$<TARGET_FILE:civnav-sim>"
     EVAL_EXE="$<TARGET_FILE:civnav-eval>"
-    IMPORT_EXE="$<TARGET_FILE:civnav-import>")
-  add_dependencies(${name} displacement-estimator civnav-sim civnav-eval civnav-import)
+    IMPORT_EXE="$<TARGET_FILE:civnav-import>"
+    STRIPE_EXE="$<TARGET_FILE:stripe-to-scan>")
+  add_dependencies(${name} displacement-estimator civnav-sim civnav-eval civnav-import
+    stripe-to-scan)
 endfunction()
 
 # Integration tests of the programs through file:// LCM logs (and a UDP multicast smoke test in a
@@ -19,3 +21,8 @@ civnav_add_program_test(programs_test SOURCES programs_test.cpp
 # The runtime rules seen from the programs (a ~10 s lcm-logplayer pacing run among them).
 civnav_add_program_test(runtime_rules_programs_test SOURCES runtime_rules_test.cpp
   DEPS civnav::lcmtypes)
+
+# stripe-to-scan end to end: image logs -> profile logs, bad input, the image importer, the real
+# Khera images with the shipped config.
+civnav_add_program_test(stripe_programs_test SOURCES stripe_test.cpp
+  DEPS civnav::lcmtypes civnav::structured_light civnav::core civnav::opencv)

@@ -18,27 +18,12 @@ namespace civnav::structured_light {
 namespace {
 
 using testing::Line;
+using testing::StripeRow;
 
 constexpr int kW = 640, kH = 480;
 
 // The paper's form: laser 0.1 m above the camera, tilted down 20 deg.
 LaserPlane Plane() { return LaserPlane::Paper(20 * M_PI / 180, 0.1); }
-
-// The raw row of the stripe a flat wall at profile range z_p = wall_z draws in column u (NaN where
-// the wall's line does not reach the column), from the geometry alone: points (x, 0, wall_z) of
-// the profile frame projected through the distortion, interpolated at the column.
-double StripeRow(const Camera& cam, const LaserPlane& plane, double wall_z, int u) {
-  double prev_u = NAN, prev_v = NAN;
-  for (double x = -3; x <= 3; x += 0.0005) {
-    const Eigen::Vector3d X = plane.ToCamera({x, 0, wall_z});
-    const Eigen::Vector2d px = cam.Distort(X.head<2>() / X.z());
-    if (std::isfinite(prev_u) && prev_u <= u && px.x() > u)
-      return prev_v + (px.y() - prev_v) * (u - prev_u) / (px.x() - prev_u);
-    prev_u = px.x();
-    prev_v = px.y();
-  }
-  return NAN;
-}
 
 IntensityImage WallImage(const Camera& cam, const LaserPlane& plane, double wall_z,
                          std::vector<double>* rows, int width = kW, int height = kH) {

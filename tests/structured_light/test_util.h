@@ -10,6 +10,7 @@
 
 #include "civnav/structured_light/camera.h"
 #include "civnav/structured_light/detect.h"
+#include "civnav/structured_light/laser.h"
 
 namespace civnav::structured_light::testing {
 
@@ -61,6 +62,22 @@ inline IntensityImage Render(int width, int height, double background,
     }
   }
   return im;
+}
+
+// The raw row of the stripe a flat wall at profile range z_p = wall_z draws in column u (NaN where
+// the wall's line does not reach the column), from the geometry alone: points (x, 0, wall_z) of
+// the profile frame projected through the distortion, interpolated at the column.
+inline double StripeRow(const Camera& cam, const LaserPlane& plane, double wall_z, int u) {
+  double prev_u = NAN, prev_v = NAN;
+  for (double x = -3; x <= 3; x += 0.0005) {
+    const Eigen::Vector3d X = plane.ToCamera({x, 0, wall_z});
+    const Eigen::Vector2d px = cam.Distort(X.head<2>() / X.z());
+    if (std::isfinite(prev_u) && prev_u <= u && px.x() > u)
+      return prev_v + (px.y() - prev_v) * (u - prev_u) / (px.x() - prev_u);
+    prev_u = px.x();
+    prev_v = px.y();
+  }
+  return NAN;
 }
 
 inline double Rms(const std::vector<double>& e) {
