@@ -1,7 +1,7 @@
 // civnav-import images: image files or a video -> image_t messages.
 //
 //   civnav-import images FOLDER_OR_FILES_OR_VIDEO... --out URL|PATH [--fps F] [--start-utime U]
-//                        [--source NAME] [--channel NAME]
+//                        [--source NAME] [--channel NAME] [--decode true|false]
 //
 // The inputs (libs/datasets images.h): a folder (its image files in natural order of their names),
 // one or more image files in the order given, or a video (every frame); any mix, in the order
@@ -9,7 +9,8 @@
 // F = 10 Hz), source = NAME (default "camera": the camera's name), file_name = the image's file
 // name ("clip.avi#17" for frame 17 of a video), module = -1, on CIVNAV_STRIPE_IMAGES (the default
 // of stripe-to-scan's [channels] images). JPEG and PNG files are sent as they are (PIXEL_JPEG,
-// PIXEL_PNG: the file's bytes); other image files and video frames as raw GRAY8 or BGR8 pixels.
+// PIXEL_PNG: the file's bytes), or decoded to raw pixels with --decode true; other image files and
+// video frames as raw GRAY8 or BGR8 pixels.
 // An image that cannot be read is reported and skipped; its utime slot stays unused.
 #include <cmath>
 #include <iostream>
@@ -22,7 +23,8 @@
 namespace civnav::import {
 
 int ImportImages(const std::vector<std::string>& args) {
-  const Args a = ParseArgs(args, {"--out", "--fps", "--start-utime", "--source", "--channel"});
+  const Args a =
+      ParseArgs(args, {"--out", "--fps", "--start-utime", "--source", "--channel", "--decode"});
   if (a.positional.empty()) throw StartupError("images takes a folder, image files or a video");
   if (!a.Has("--out")) throw StartupError("--out is required");
   double fps = 10;
@@ -36,9 +38,13 @@ int ImportImages(const std::vector<std::string>& args) {
   const std::string source = a.Get("--source", "camera");
   if (source.empty()) throw StartupError("--source needs a non-empty name");
   const std::string channel = a.Get("--channel", "CIVNAV_STRIPE_IMAGES");
+  const std::string decode_text = a.Get("--decode", "false");
+  if (decode_text != "true" && decode_text != "false")
+    throw StartupError("--decode '" + decode_text + "' is neither true nor false");
+  const bool decode = decode_text == "true";
   std::unique_ptr<datasets::ImageSequence> images;
   try {
-    images = std::make_unique<datasets::ImageSequence>(a.positional);
+    images = std::make_unique<datasets::ImageSequence>(a.positional, decode);
   } catch (const std::runtime_error& e) {
     throw StartupError(e.what());
   }

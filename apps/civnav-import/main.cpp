@@ -27,9 +27,11 @@ const std::vector<Importer>& Importers() {
       {"images",
        "civnav-import images FOLDER_OR_FILES_OR_VIDEO... --out URL|PATH [--fps F]\n"
        "                     [--start-utime U] [--source NAME] [--channel NAME]\n"
+       "                     [--decode true|false]\n"
        "  a folder (naturally sorted), image files (in the order given) or a video -> image_t,\n"
        "  utime = U + i*1e6/F (defaults 0 and 10 Hz), source NAME (default camera), each image's\n"
-       "  file name in file_name; JPEG/PNG as they are, others raw GRAY8/BGR8\n"
+       "  file name in file_name; JPEG/PNG as they are (raw with --decode true), others raw\n"
+       "  GRAY8/BGR8\n"
        "  (default channel CIVNAV_STRIPE_IMAGES)\n",
        ImportImages},
   };

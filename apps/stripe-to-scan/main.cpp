@@ -17,8 +17,10 @@ int main(int argc, char** argv) {
       "--camera and --laser-plane, which override those keys. A relative [camera] file in the\n"
       "config is taken from the config file's folder; a relative --camera from the working "
       "folder.\n"
-      "With --results DIR: profiles.csv, coverage.csv, stripe_<k>.png (the first frames with the\n"
-      "stripe drawn), profiles.png, and with --ply true points.ply (camera-frame points).",
+      "[detector] path = fast (default) | reference chooses the per-column path on the raw image or\n"
+      "the paper's on the whole undistorted image.\n"
+      "With --results DIR: profiles.csv, coverage.csv, stripe_<k>_<image>.png (the first frames\n"
+      "with the stripe drawn), profiles.png, and with --ply true points.ply (camera-frame points).",
       {{"images", "CIVNAV_STRIPE_IMAGES", "in: image_t of the stripe camera"},
        {"profiles", "CIVNAV_RANGE_PROFILES", "out: range_profile_t, one per image"}},
       true,

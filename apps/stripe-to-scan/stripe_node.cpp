@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -63,6 +64,8 @@ std::string ResolveCameraSpec(const Config& config, const runtime::Options& opti
 
 StripeNode::StripeNode(const Config& config, const runtime::Options& options) : options_(options) {
   const sl::StripeSettings s = sl::LoadStripeSettings(config);
+  reference_ = config.GetChoiceOr("detector", "path", "fast", {"fast", "reference"}) == "reference";
+  reference_settings_ = s.reference;
   write_ply_ = config.GetBoolOr("results", "ply", false);
   overlay_frames_ = static_cast<int>(config.GetIntOr("results", "overlay_frames", 3, 0, 1000));
   if (write_ply_ && options.results_dir.empty())
@@ -129,7 +132,8 @@ void StripeNode::OnImage(runtime::Context& ctx, const image_t& msg) {
     ctx.Reject(runtime::RejectionKind(error), name + ": " + error);
     return;
   }
-  if (!builder_->Build(view, &profile_, &error)) {
+  if (!(reference_ ? builder_->BuildReference(view, reference_settings_, &profile_, &error)
+                   : builder_->Build(view, &profile_, &error))) {
     ctx.Reject("size", name + ": " + error);
     return;
   }

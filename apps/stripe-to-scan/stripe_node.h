@@ -38,6 +38,8 @@ class StripeNode : public runtime::Node {
 
   runtime::Options options_;
   std::unique_ptr<structured_light::ProfileBuilder> builder_;
+  bool reference_ = false;  // [detector] path = reference: the paper's path
+  structured_light::ReferenceSettings reference_settings_;
   bool write_ply_ = false;
   int overlay_frames_ = 3;
 

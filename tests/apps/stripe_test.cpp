@@ -335,6 +335,79 @@ TEST(StripeToScan, BadInputIsCountedAndNeverNaN) {
   EXPECT_GT(rows, 0u);
 }
 
+TEST(StripeToScan, NoPointFromAPixelWhereTheDistortionFolds) {
+  Dir d("stripe_fold");
+  // Strong k3: the model folds at about 55 px from the centre, inside this 160x120 image.
+  WriteText(d / "K.txt", "100 0 79.5\n0 100 59.5\n0 0 1\n");
+  WriteText(d / "D.txt", "-0.2 0 0 0 -0.5\n");
+  WriteText(d / "stripe.ini", "[camera]\nfile = K.txt,D.txt\n[laser]\nplane = " + PlaneOption() +
+                                  "\n[detector]\nexpected_width_px = 2.8\n");
+  // A stripe along row 20 over the whole width: its ends lie in the folded corners.
+  std::vector<uint8_t> im(static_cast<size_t>(kW) * kH, 20);
+  for (int u = 0; u < kW; ++u)
+    for (int v = 17; v <= 23; ++v)
+      im[static_cast<size_t>(v) * kW + u] =
+          static_cast<uint8_t>(20 + 180 * std::exp(-0.5 * (v - 20) * (v - 20) / 1.44));
+  {
+    LogWriter log(d / "images.lcmlog");
+    log.Write("CIVNAV_STRIPE_IMAGES", Grey(1, "fold.pgm", im));
+  }
+  std::string out;
+  ASSERT_EQ(RunCmd(StripeCmd(d / "stripe.ini", d / "images.lcmlog", d / "prof.lcmlog"), &out), 0)
+      << out;
+  EXPECT_NE(out.find("masked_frame 1"), std::string::npos) << out;
+  const auto profiles = ReadLog<range_profile_t>(d / "prof.lcmlog", "CIVNAV_RANGE_PROFILES");
+  ASSERT_EQ(profiles.size(), 1u);
+  sl::CameraIntrinsics k;
+  k.fx = k.fy = 100;
+  k.cx = 79.5;
+  k.cy = 59.5;
+  k.k1 = -0.2;
+  k.k3 = -0.5;
+  k.width = kW;
+  k.height = kH;
+  const sl::ValidityMask mask = sl::BuildValidityMask(sl::Camera(k));
+  ASSERT_GT(mask.masked, 0);
+  int masked_on_stripe = 0;
+  for (int u = 0; u < kW; ++u) masked_on_stripe += !mask.at(u, 20);
+  ASSERT_GT(masked_on_stripe, 10);
+  EXPECT_LE(profiles[0].n_points, kW - masked_on_stripe);
+  for (const auto& q : profiles[0].points) {
+    EXPECT_TRUE(mask.at(q.column, static_cast<int>(std::lround(q.v_px))))
+        << "a point from masked pixel (" << q.u_px << ", " << q.v_px << ")";
+  }
+  ExpectFinite(profiles[0]);
+}
+
+TEST(StripeToScan, TheReferencePathThroughTheProgram) {
+  Dir d("stripe_reference");
+  WriteCamera(d / "cam.yaml");
+  WriteText(d / "stripe.ini", "[camera]\nfile = cam.yaml\n[laser]\nplane = " + PlaneOption() +
+                                  "\n[detector]\npath = reference\n[reference]\nkernel_rows = 3\n");
+  {
+    LogWriter log(d / "images.lcmlog");
+    log.Write("CIVNAV_STRIPE_IMAGES", Grey(1, "wall.pgm", WallImage(0.8, 160, 4)));
+  }
+  std::string out;
+  ASSERT_EQ(RunCmd(StripeCmd(d / "stripe.ini", d / "images.lcmlog", d / "prof.lcmlog",
+                             "--results " + (d / "res")),
+                   &out),
+            0)
+      << out;
+  const auto profiles = ReadLog<range_profile_t>(d / "prof.lcmlog", "CIVNAV_RANGE_PROFILES");
+  ASSERT_EQ(profiles.size(), 1u);
+  ExpectFinite(profiles[0]);
+  EXPECT_GE(profiles[0].n_points, kW * 8 / 10);
+  for (const auto& q : profiles[0].points) {
+    EXPECT_EQ(q.column, std::lround(q.u_px));  // the raw column nearest u_px
+    EXPECT_NEAR(q.z_m, 0.8, 1.5 * q.resolution_m);
+  }
+  WriteText(d / "bad.ini", "[camera]\nfile = cam.yaml\n[laser]\nplane = " + PlaneOption() +
+                               "\n[detector]\npath = paper\n");
+  EXPECT_EQ(RunCmd(StripeCmd(d / "bad.ini", d / "images.lcmlog", d / "p2.lcmlog"), &out), 2);
+  EXPECT_NE(out.find("[detector] path"), std::string::npos) << out;
+}
+
 TEST(StripeToScan, ConfigurationMistakesStopAtStartNamingTheKey) {
   Dir d("stripe_config");
   WriteCamera(d / "cam.yaml");

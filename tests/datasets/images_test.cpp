@@ -71,6 +71,16 @@ TEST(ImageSequence, FolderNaturallySortedJpegPngKeptOthersDecoded) {
   EXPECT_EQ(images[2].channels, 1);
   EXPECT_EQ(images[2].width, 8);
   EXPECT_EQ(images[2].height, 6);
+  // Decoded on request: the same images as raw pixels.
+  ImageSequence raw({d.path.string()}, true);
+  skipped.clear();
+  const auto decoded = ReadAll(&raw, &skipped);
+  ASSERT_EQ(decoded.size(), 3u);
+  EXPECT_EQ(decoded[1].encoding, ImageRecord::Encoding::kRaw);
+  EXPECT_EQ(decoded[1].bytes.size(), 6u * 8 * 3);
+  EXPECT_EQ(decoded[2].encoding, ImageRecord::Encoding::kRaw);
+  ASSERT_EQ(decoded[2].bytes.size(), 6u * 8);
+  EXPECT_EQ(decoded[2].bytes[0], 40);
 }
 
 TEST(ImageSequence, FilesInTheOrderGivenAndMissingInputsRefused) {

@@ -78,6 +78,41 @@ TEST(Profile, AFlatWallGivesItsRangeWithinAFractionOfR) {
   }
 }
 
+TEST(Profile, TheReferencePathGivesTheSameWallInRawColumns) {
+  const Camera cam(testing::DistortedCamera());
+  ProfileBuilder b(cam, Plane(), Settings());
+  ReferenceSettings ref;
+  ref.kernel_rows = 5;
+  for (double wall_z : {0.5, 1.0}) {
+    std::vector<double> rows;
+    const IntensityImage im = WallImage(cam, Plane(), wall_z, &rows);
+    Profile p;
+    std::string e;
+    ASSERT_TRUE(b.BuildReference(View(im), ref, &p, &e)) << e;
+    EXPECT_EQ(p.columns, kW);
+    EXPECT_GE(static_cast<int64_t>(p.points.size()), kW * 8 / 10) << "wall " << wall_z;
+    double last_u = -1;
+    for (const ProfilePoint& q : p.points) {
+      EXPECT_EQ(q.column, std::lround(q.u_px));  // the raw column nearest u_px
+      EXPECT_GE(q.u_px, last_u);                 // in order of u_px
+      last_u = q.u_px;
+      ASSERT_TRUE(q.camera.allFinite());
+      // The paper's path is coarser (bilinear undistortion, box filter): within 1.5 r.
+      EXPECT_NEAR(q.z_m, wall_z, 1.5 * q.resolution_m) << "u " << q.u_px;
+      EXPECT_GT(q.width_px, 0);
+    }
+    EXPECT_EQ(p.columns,
+              static_cast<int64_t>(p.points.size()) + p.empty + p.gated + p.masked + p.rejected);
+  }
+  ReferenceSettings bad;
+  bad.kernel_rows = 4;  // even
+  Profile p;
+  std::string e;
+  std::vector<double> rows;
+  EXPECT_FALSE(b.BuildReference(View(WallImage(cam, Plane(), 1.0, &rows)), bad, &p, &e));
+  EXPECT_FALSE(e.empty());
+}
+
 TEST(Profile, TheFirstImageSetsAnUnknownSizeAndAnotherSizeIsRefused) {
   CameraIntrinsics k = testing::DistortedCamera();
   k.width = k.height = 0;

@@ -53,7 +53,7 @@ bool Pack(cv::Mat m, ImageRecord* out, std::string* why) {
   return true;
 }
 
-bool ReadImageFile(const fs::path& path, ImageRecord* out, std::string* why) {
+bool ReadImageFile(const fs::path& path, bool decode, ImageRecord* out, std::string* why) {
   std::ifstream in(path, std::ios::binary);
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                              std::istreambuf_iterator<char>());
@@ -80,7 +80,7 @@ bool ReadImageFile(const fs::path& path, ImageRecord* out, std::string* why) {
   const bool jpeg = ext == ".jpg" || ext == ".jpeg";
   const bool png = ext == ".png";
   if (!Pack(decoded, out, why)) return false;
-  if (jpeg || png) {
+  if ((jpeg || png) && !decode) {
     // Kept as the file: the bytes the camera (or the tool) wrote, decoded by the reader.
     out->encoding = jpeg ? ImageRecord::Encoding::kJpeg : ImageRecord::Encoding::kPng;
     out->bytes = std::move(bytes);
@@ -104,14 +104,16 @@ struct ImageSequence::Impl {
     bool video = false;
   };
   std::vector<Item> items;
+  bool decode = false;
   size_t next_item = 0;
   int64_t index = 0;
   cv::VideoCapture video;  // open while its item is being read
   int64_t video_frame = 0;
 };
 
-ImageSequence::ImageSequence(const std::vector<std::string>& inputs)
+ImageSequence::ImageSequence(const std::vector<std::string>& inputs, bool decode)
     : impl_(std::make_unique<Impl>()) {
+  impl_->decode = decode;
   if (inputs.empty()) throw std::runtime_error("no input folder, image or video given");
   for (const std::string& in : inputs) {
     std::error_code ec;
@@ -155,7 +157,7 @@ ImageSequence::Status ImageSequence::Next(ImageRecord* out, std::string* why) {
       r.index = s.index++;
       r.file_name = item.path.filename().string();
       std::string reason;
-      if (!ReadImageFile(item.path, &r, &reason)) {
+      if (!ReadImageFile(item.path, s.decode, &r, &reason)) {
         *why = item.path.string() + ": " + reason;
         return Status::kSkipped;
       }

@@ -1,5 +1,6 @@
 #include "civnav/structured_light/profile.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -69,34 +70,73 @@ bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* er
   for (int u = 0; u < image.width; ++u) {
     const StripeCentre& c = det.columns[u];
     if (!c.found) continue;
-    const int vr = static_cast<int>(std::lround(c.row));
-    if (vr < 0 || vr >= image.height || !mask_.at(u, vr)) {
-      ++p.masked;
-      continue;
-    }
-    const auto sp = triangulator_.Triangulate(Eigen::Vector2d(u, c.row));
-    if (!sp || !sp->camera.allFinite() || !std::isfinite(sp->resolution_m)) {
-      ++p.rejected;
-      continue;
-    }
-    const double range = sp->camera.norm();
-    if (range < settings_.min_range_m || range > settings_.max_range_m) {
-      ++p.gated;
-      continue;
-    }
     ProfilePoint q;
-    q.column = u;
-    q.u_px = u;
-    q.v_px = c.row;
-    q.camera = sp->camera;
-    q.x_m = sp->profile.x();
-    q.z_m = sp->profile.z();
-    q.resolution_m = sp->resolution_m;
+    if (!MakePoint(image.width, image.height, Eigen::Vector2d(u, c.row), &p, &q)) continue;
     q.peak_contrast = c.peak_contrast;
     q.width_px = c.width_px;
     q.flags = c.saturated ? kSaturated : 0u;
     p.points.push_back(q);
   }
+  *out = std::move(p);
+  return true;
+}
+
+bool ProfileBuilder::MakePoint(int width, int height, const Eigen::Vector2d& raw, Profile* p,
+                               ProfilePoint* q) {
+  if (!raw.allFinite()) {
+    ++p->masked;
+    return false;
+  }
+  const long ur = std::lround(raw.x()), vr = std::lround(raw.y());
+  if (ur < 0 || ur >= width || vr < 0 || vr >= height ||
+      !mask_.at(static_cast<int>(ur), static_cast<int>(vr))) {
+    ++p->masked;
+    return false;
+  }
+  const auto sp = triangulator_.Triangulate(raw);
+  if (!sp || !sp->camera.allFinite() || !std::isfinite(sp->resolution_m)) {
+    ++p->rejected;
+    return false;
+  }
+  const double range = sp->camera.norm();
+  if (range < settings_.min_range_m || range > settings_.max_range_m) {
+    ++p->gated;
+    return false;
+  }
+  q->column = static_cast<int>(ur);
+  q->u_px = raw.x();
+  q->v_px = raw.y();
+  q->camera = sp->camera;
+  q->x_m = sp->profile.x();
+  q->z_m = sp->profile.z();
+  q->resolution_m = sp->resolution_m;
+  return true;
+}
+
+bool ProfileBuilder::BuildReference(const ImageView& image, const ReferenceSettings& reference,
+                                    Profile* out, std::string* error) {
+  if (!image.IsValid(error)) return false;
+  if (!reference.IsValid(error)) return false;
+  Camera& cam = triangulator_.camera();
+  const bool had_size = cam.HasImageSize();
+  if (!cam.SetImageSize(image.width, image.height, error)) return false;
+  if (!had_size || mask_.valid.empty()) Prepare();
+  const IntensityImage intensity = ToIntensity(image, settings_.detector.colour);
+  const std::vector<ReferenceCentre> centres = DetectReference(intensity, cam, reference);
+  Profile p;
+  p.columns = image.width;
+  p.empty = image.width - static_cast<int64_t>(centres.size());
+  for (const ReferenceCentre& c : centres) {
+    ProfilePoint q;
+    if (!MakePoint(image.width, image.height, c.raw, &p, &q)) continue;
+    const double level = intensity.at(q.column, static_cast<int>(std::lround(q.v_px)));
+    q.peak_contrast = std::max(0.0, level - reference.threshold);
+    q.width_px = c.region_rows;
+    q.flags = level >= settings_.detector.saturation_level ? kSaturated : 0u;
+    p.points.push_back(q);
+  }
+  std::stable_sort(p.points.begin(), p.points.end(),
+                   [](const ProfilePoint& a, const ProfilePoint& b) { return a.u_px < b.u_px; });
   *out = std::move(p);
   return true;
 }

@@ -40,7 +40,7 @@ class ImageSequence {
 
   /// Throws std::runtime_error naming the input when one does not exist, a folder cannot be listed
   /// or holds no image, or a non-image file does not open as a video.
-  explicit ImageSequence(const std::vector<std::string>& inputs);
+  explicit ImageSequence(const std::vector<std::string>& inputs, bool decode = false);
   ~ImageSequence();
   ImageSequence(const ImageSequence&) = delete;
   ImageSequence& operator=(const ImageSequence&) = delete;

@@ -63,6 +63,15 @@ class ProfileBuilder {
   // invalid image or one whose size is not the camera's.
   bool Build(const ImageView& image, Profile* out, std::string* error);
 
+  // The same from the reference path (DetectReference: the paper's, on the whole undistorted
+  // image): each centre's raw point becomes a ProfilePoint with column = the raw column nearest
+  // u_px, (u_px, v_px) the raw position, peak_contrast the stripe intensity at that raw pixel
+  // above the reference threshold, width_px the kept region's rows, saturated when that pixel is
+  // at the detector's saturation_level; counts as above (`empty`: undistorted columns without a
+  // region; a raw point outside the image counts as masked). Points in order of u_px.
+  bool BuildReference(const ImageView& image, const ReferenceSettings& reference, Profile* out,
+                      std::string* error);
+
   const Triangulator& triangulator() const { return triangulator_; }
   const ProfileSettings& settings() const { return settings_; }
   // Built with the first image (empty before).
@@ -71,6 +80,8 @@ class ProfileBuilder {
 
  private:
   void Prepare();
+  // The point of a raw stripe centre, or the count it goes to (false).
+  bool MakePoint(int width, int height, const Eigen::Vector2d& raw, Profile* p, ProfilePoint* q);
   Triangulator triangulator_;
   ProfileSettings settings_;
   ValidityMask mask_;
