@@ -11,15 +11,15 @@
 # reach a real interface), it starts stripe-to-scan with the shipped config on udpm, replays the
 # log with `lcm-logplayer --speed 1` (30 frames per second), and reads the program's CPU time
 # (user + system, /proc/PID/stat) from after its start-up (config, camera, validity mask) to the
-# end of the replay. Prints, per form: frames played, received and published, CPU seconds, wall
-# seconds, and the share of one core. Needs root (or unprivileged user namespaces: unshare -rn).
+# end of the replay. Prints, per form: frames played, received and published (the summary line),
+# CPU seconds, wall seconds, and the share of one core. Needs root (or unprivileged user namespaces: unshare -rn).
 set -euo pipefail
 build=${1:-build}
 khera=${2:-../shared/data/stripe/khera}
 seconds=${3:-10}
 stripe=$build/apps/stripe-to-scan/stripe-to-scan
 import=$build/apps/civnav-import/civnav-import
-config=$(dirname "$0")/../../config/stripe_to_scan.ini
+config=${STRIPE_CONFIG:-$(dirname "$0")/../../config/stripe_to_scan.ini}  # STRIPE_CONFIG: another config
 for f in "$stripe" "$import" "$khera/calib_transcribed.yaml"; do
   [ -e "$f" ] || { echo "live_cpu.sh: $f is missing" >&2; exit 2; }
 done
@@ -35,6 +35,9 @@ inputs=()
 for _ in $(seq "$repeats"); do inputs+=("$khera"); done
 plane=0.04493705,-0.93709475,0.3461706,-0.16562456  # laser_plane_ABCD of calib_transcribed.yaml
 url='udpm://239.255.76.67:7667?ttl=0'
+# The program's socket asks for a 4 MB buffer (a raw 640x480 BGR8 frame is 0.9 MB, sent as one
+# burst of fragments; the kernel's default buffer holds less than one); net.core.rmem_max caps it.
+in_url='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
 ticks=$(getconf CLK_TCK)
 
 for form in jpeg raw; do
@@ -46,7 +49,7 @@ set -e
 ip link set lo up multicast on
 ip route add 224.0.0.0/4 dev lo
 "$stripe" --config "$config" --camera "$khera/calib_transcribed.yaml" --laser-plane $plane \
-  --in '$url' --out 'file://$work/$form.profiles.lcmlog?mode=w' > "$work/$form.out" 2>&1 &
+  --in '$in_url' --out 'file://$work/$form.profiles.lcmlog?mode=w' > "$work/$form.out" 2>&1 &
 pid=\$!
 sleep 2
 c0=\$(awk '{print \$14 + \$15}' /proc/\$pid/stat); t0=\$(date +%s.%N)
