@@ -7,6 +7,7 @@
 
 #include <civnav/image_t.hpp>
 #include <civnav/laser_spots_t.hpp>
+#include <civnav/range_profile_t.hpp>
 
 namespace {
 
@@ -103,6 +104,25 @@ TEST(DecodeGuard, HugeImageByteCountFails) {
   civnav::image_t out;
   EXPECT_LT(out.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
   EXPECT_LT(out.data.capacity(), 1000u);
+}
+
+TEST(DecodeGuard, HugeRangeProfilePointCountFails) {
+  civnav::range_profile_t p{};
+  p.utime = 5;
+  p.source = "s";
+  p.columns = 640;
+  p.points.resize(1);
+  p.n_points = 1;
+  std::vector<uint8_t> buf(p.getEncodedSize());
+  ASSERT_GT(p.encode(buf.data(), 0, static_cast<int>(buf.size())), 0);
+  // n_points: hash 8, utime 8, source 4+2, file_name 4+1, columns 4.
+  PutBigEndian(&buf, 8 + 8 + 6 + 5 + 4, 0x7fffffff, 4);
+  civnav::range_profile_t out;
+  EXPECT_LT(out.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
+  EXPECT_LT(out.points.capacity(), 1000u);
+  PutBigEndian(&buf, 8 + 8 + 6 + 5 + 4, 1, 4);  // the true count decodes again
+  EXPECT_EQ(out.decode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+  EXPECT_EQ(out.columns, 640);
 }
 
 }  // namespace
