@@ -25,4 +25,4 @@ civnav_add_program_test(runtime_rules_programs_test SOURCES runtime_rules_test.c
 # stripe-to-scan end to end: image logs -> profile logs, bad input, the image importer, the real
 # Khera images with the shipped config.
 civnav_add_program_test(stripe_programs_test SOURCES stripe_test.cpp
-  DEPS civnav::lcmtypes civnav::structured_light civnav::core civnav::opencv)
+  DEPS civnav::lcmtypes civnav::structured_light civnav::core civnav::opencv_videoio)

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 #include <random>
 #include <sstream>
 #include <vector>
@@ -494,6 +495,32 @@ TEST(ImageImporter, FolderInNaturalOrderFilesInTheGivenOrder) {
                        (d / "c.lcmlog"),
                    &out),
             2);
+}
+
+TEST(ImageImporter, AVideoBecomesRawFramesAtTheGivenRate) {
+  Dir d("stripe_video");
+  {
+    cv::VideoWriter w(d / "clip.avi", cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25,
+                      cv::Size(kW, kH));
+    if (!w.isOpened()) GTEST_SKIP() << "OpenCV cannot write an MJPG AVI here";
+    for (int i = 0; i < 4; ++i) w.write(cv::Mat(kH, kW, CV_8UC3, cv::Scalar(0, 0, 50 * i)));
+  }
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(IMPORT_EXE) + " images " + (d / "clip.avi") + " --fps 25 --out " +
+                       (d / "v.lcmlog") + " --source front",
+                   &out),
+            0)
+      << out;
+  const auto v = ReadLog<image_t>(d / "v.lcmlog", "CIVNAV_STRIPE_IMAGES");
+  ASSERT_EQ(v.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(v[i].file_name, "clip.avi#" + std::to_string(i));
+    EXPECT_EQ(v[i].utime, i * 40000);
+    EXPECT_EQ(int{v[i].pixel_format}, int{image_t::PIXEL_BGR8});
+    EXPECT_EQ(v[i].size, 3 * kW * kH);
+    EXPECT_EQ(v[i].source, "front");
+  }
+  EXPECT_NEAR(v[3].data[2], 150, 8);  // red of frame 3 (MJPEG is lossy)
 }
 
 TEST(StripeToScan, RealKheraImagesEndToEndWithTheShippedConfig) {
