@@ -438,3 +438,45 @@ TEST_F(PlotTest, NonAsciiLabelsAndOutOfRangeDataDoNotCrash) {
   ASSERT_NO_THROW(SavePng(ax, Path("odd.png")));
   EXPECT_GT(CountNear(Load(Path("odd.png")), PaletteColor(0)), 100);
 }
+
+namespace {
+
+TEST_F(PlotTest, ImageOverlayKeepsThePixelsAndDrawsEachPointAsOnePixel) {
+  std::vector<unsigned char> grey(40 * 30);
+  for (size_t i = 0; i < grey.size(); ++i) grey[i] = static_cast<unsigned char>(i % 200);
+  ImageOverlay o;
+  o.width = 40;
+  o.height = 30;
+  o.channels = 1;
+  o.stride = 40;
+  o.data = grey.data();
+  o.points = {{10.2, 5.4}, {39.0, 29.0}, {-3, 4}, {kNaN, 2}, {100, 100}};  // 3 off the image
+  o.color = 1;
+  SaveImagePng(o, Path("overlay.png"));
+  const cv::Mat m = Load(Path("overlay.png"));
+  ASSERT_EQ(m.cols, 40);
+  ASSERT_EQ(m.rows, 30);
+  const Rgb c = PaletteColor(1);
+  int changed = 0;
+  for (int v = 0; v < 30; ++v)
+    for (int u = 0; u < 40; ++u) {
+      const cv::Vec3b p = m.at<cv::Vec3b>(v, u);
+      const bool point = (u == 10 && v == 5) || (u == 39 && v == 29);
+      if (point) {
+        EXPECT_EQ(p, cv::Vec3b(c.b, c.g, c.r)) << u << "," << v;
+      } else {
+        const unsigned char g = grey[v * 40 + u];
+        changed += p != cv::Vec3b(g, g, g);
+      }
+    }
+  EXPECT_EQ(changed, 0);
+  SaveImagePng(o, Path("again.png"));
+  EXPECT_EQ(Bytes(Path("overlay.png")), Bytes(Path("again.png")));  // deterministic
+  o.stride = 10;                                                    // less than a row
+  EXPECT_THROW(SaveImagePng(o, Path("bad.png")), std::runtime_error);
+  o.stride = 40;
+  o.channels = 2;
+  EXPECT_THROW(SaveImagePng(o, Path("bad.png")), std::runtime_error);
+}
+
+}  // namespace
