@@ -1,2 +1,2 @@
-civnav_add_program(civnav-import SOURCES main.cpp importer.cpp spots.cpp carmen.cpp
+civnav_add_program(civnav-import SOURCES main.cpp importer.cpp spots.cpp carmen.cpp images.cpp
   DEPS civnav::runtime civnav::displacement civnav::datasets civnav::features)

@@ -8,9 +8,10 @@ function(civnav_add_program_test name)
     SIM_EXE="$<TARGET_FILE:civnav-sim>"
     EVAL_EXE="$<TARGET_FILE:civnav-eval>"
     IMPORT_EXE="$<TARGET_FILE:civnav-import>"
-    CORNERS_EXE="$<TARGET_FILE:corner-extractor>")
+    CORNERS_EXE="$<TARGET_FILE:corner-extractor>"
+    STRIPE_EXE="$<TARGET_FILE:stripe-to-scan>")
   add_dependencies(${name} displacement-estimator civnav-sim civnav-eval civnav-import
-    corner-extractor)
+    corner-extractor stripe-to-scan)
 endfunction()
 
 # Integration tests of the programs through file:// LCM logs (and a UDP multicast smoke test in a
@@ -25,3 +26,8 @@ civnav_add_program_test(runtime_rules_programs_test SOURCES runtime_rules_test.c
 # civnav-import carmen and corner-extractor (and the Intel lab log when present).
 civnav_add_program_test(corners_programs_test SOURCES corners_programs_test.cpp
   DEPS civnav::lcmtypes civnav::core civnav::datasets)
+
+# stripe-to-scan end to end: image logs -> profile logs, bad input, the image importer, the real
+# Khera images with the shipped config.
+civnav_add_program_test(stripe_programs_test SOURCES stripe_test.cpp
+  DEPS civnav::lcmtypes civnav::structured_light civnav::core civnav::opencv_videoio)

@@ -18,27 +18,12 @@ namespace civnav::structured_light {
 namespace {
 
 using testing::Line;
+using testing::StripeRow;
 
 constexpr int kW = 640, kH = 480;
 
 // The paper's form: laser 0.1 m above the camera, tilted down 20 deg.
 LaserPlane Plane() { return LaserPlane::Paper(20 * M_PI / 180, 0.1); }
-
-// The raw row of the stripe a flat wall at profile range z_p = wall_z draws in column u (NaN where
-// the wall's line does not reach the column), from the geometry alone: points (x, 0, wall_z) of
-// the profile frame projected through the distortion, interpolated at the column.
-double StripeRow(const Camera& cam, const LaserPlane& plane, double wall_z, int u) {
-  double prev_u = NAN, prev_v = NAN;
-  for (double x = -3; x <= 3; x += 0.0005) {
-    const Eigen::Vector3d X = plane.ToCamera({x, 0, wall_z});
-    const Eigen::Vector2d px = cam.Distort(X.head<2>() / X.z());
-    if (std::isfinite(prev_u) && prev_u <= u && px.x() > u)
-      return prev_v + (px.y() - prev_v) * (u - prev_u) / (px.x() - prev_u);
-    prev_u = px.x();
-    prev_v = px.y();
-  }
-  return NAN;
-}
 
 IntensityImage WallImage(const Camera& cam, const LaserPlane& plane, double wall_z,
                          std::vector<double>* rows, int width = kW, int height = kH) {
@@ -91,6 +76,41 @@ TEST(Profile, AFlatWallGivesItsRangeWithinAFractionOfR) {
     EXPECT_EQ(p.columns,
               static_cast<int64_t>(p.points.size()) + p.empty + p.gated + p.masked + p.rejected);
   }
+}
+
+TEST(Profile, TheReferencePathGivesTheSameWallInRawColumns) {
+  const Camera cam(testing::DistortedCamera());
+  ProfileBuilder b(cam, Plane(), Settings());
+  ReferenceSettings ref;
+  ref.kernel_rows = 5;
+  for (double wall_z : {0.5, 1.0}) {
+    std::vector<double> rows;
+    const IntensityImage im = WallImage(cam, Plane(), wall_z, &rows);
+    Profile p;
+    std::string e;
+    ASSERT_TRUE(b.BuildReference(View(im), ref, &p, &e)) << e;
+    EXPECT_EQ(p.columns, kW);
+    EXPECT_GE(static_cast<int64_t>(p.points.size()), kW * 8 / 10) << "wall " << wall_z;
+    double last_u = -1;
+    for (const ProfilePoint& q : p.points) {
+      EXPECT_EQ(q.column, std::lround(q.u_px));  // the raw column nearest u_px
+      EXPECT_GE(q.u_px, last_u);                 // in order of u_px
+      last_u = q.u_px;
+      ASSERT_TRUE(q.camera.allFinite());
+      // The paper's path is coarser (bilinear undistortion, box filter): within 1.5 r.
+      EXPECT_NEAR(q.z_m, wall_z, 1.5 * q.resolution_m) << "u " << q.u_px;
+      EXPECT_GT(q.width_px, 0);
+    }
+    EXPECT_EQ(p.columns,
+              static_cast<int64_t>(p.points.size()) + p.empty + p.gated + p.masked + p.rejected);
+  }
+  ReferenceSettings bad;
+  bad.kernel_rows = 4;  // even
+  Profile p;
+  std::string e;
+  std::vector<double> rows;
+  EXPECT_FALSE(b.BuildReference(View(WallImage(cam, Plane(), 1.0, &rows)), bad, &p, &e));
+  EXPECT_FALSE(e.empty());
 }
 
 TEST(Profile, TheFirstImageSetsAnUnknownSizeAndAnotherSizeIsRefused) {
