@@ -18,6 +18,9 @@ string(REGEX REPLACE
   "if\\((__[A-Za-z0-9_]+_len__) > maxlen - pos\\) return -1;"
   "if(\\1 < 1 || \\1 > maxlen - pos) return -1;"
   text "${text}")
+# The hash is read into an uninitialised local, which GCC 12 warns about once decode() is inlined
+# (-Wmaybe-uninitialized): start it at 0 (never read before the decode that sets it succeeds).
+string(REPLACE "int64_t msg_hash;" "int64_t msg_hash = 0;" text "${text}")
 string(REGEX MATCHALL "\\.resize\\(" resizes "${text}")
 string(REGEX MATCHALL "if\\(this->[A-Za-z0-9_]+ < 0 \\|\\|" guarded "${text}")
 list(LENGTH resizes n_resize)

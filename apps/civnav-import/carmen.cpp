@@ -41,7 +41,7 @@ int RunCarmen(const std::string& path, const std::string& out_target, const std:
   datasets::MonotonicRestamper restamper(datasets::RestampPolicy::kClamp, 1);
   int64_t backwards = 0, empty = 0, beams = 0, returns = 0, truths = 0;
   double previous_s = -INFINITY;
-  range_profile_t msg;
+  range_profile_t msg{};
   msg.source = "civnav-import:carmen:" + path;
   for (size_t i = 0; i < log.lasers.size(); ++i) {
     const datasets::CarmenLaser& l = log.lasers[i];
@@ -68,6 +68,7 @@ int RunCarmen(const std::string& path, const std::string& out_target, const std:
     returns += static_cast<int64_t>(msg.points.size());
     if (msg.points.empty()) ++empty;
     msg.n_points = static_cast<int32_t>(msg.points.size());
+    msg.columns = static_cast<int32_t>(l.ranges_m.size());  // beams examined
     out.Write(channel, msg);
     if (i < log.has_vertex.size() && log.has_vertex[i]) {
       const datasets::Pose2 p = log.CorrectedLaserPose(i);

@@ -219,8 +219,9 @@ TEST(CornerPrograms, ImportThenExtractFindsTheRoomCornersAndCountsEveryScan) {
 }
 
 civnav::range_profile_t Profile(int64_t utime, int n) {
-  civnav::range_profile_t m;
+  civnav::range_profile_t m{};
   m.utime = utime;
+  m.columns = n;
   m.source = "test";
   for (int i = 0; i < n; ++i) {
     const double a = -M_PI / 2 + i * M_PI / (n - 1), r = RoomRange(a);
