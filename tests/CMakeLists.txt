@@ -17,7 +17,7 @@ function(civnav_add_test name)
     "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp")
 endfunction()
 
-foreach(d core plot displacement displacement_io screen structured_light features datasets convert sim eval runtime apps)
+foreach(d core plot displacement displacement_io screen structured_light features beacons datasets convert sim eval runtime apps)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

@@ -1,0 +1,9 @@
+civnav_add_library(beacons
+  SOURCES
+    src/store.cpp
+    src/range_model.cpp
+    src/trilateration.cpp
+    src/settings.cpp
+    src/slam.cpp
+  PUBLIC_DEPS civnav::core
+  PRIVATE_DEPS mrpt::bayes mrpt::obs mrpt::poses)

@@ -1,0 +1,53 @@
+// The range measurement of one beacon seen from one robot pose, and its Kalman update.
+//
+// Model: a radio on the robot at height difference dz from the beacon measures
+//   z = scale * sqrt(dx^2 + dy^2 + dz^2) + bias + noise,   (dx, dy) = beacon - robot (map frame),
+// with noise ~ N(0, sigma^2) for a line-of-sight reading and, with probability `outlier_prob`, a
+// reading spread uniformly over [0, max_range_m] (non-line-of-sight, multipath): a Gaussian +
+// uniform mixture, so one wild range cannot wipe out a particle.
+//
+// The particle's weight factor is the paper's equation 7, w = |2 pi Z|^-1/2 exp(-1/2 nu^T Z^-1 nu)
+// with the innovation nu = z - h and its covariance Z = H P H^T + sigma^2, mixed with the uniform
+// density; it is returned as a logarithm. The Kalman update is applied only when the reading is
+// more likely an inlier than an outlier (posterior inlier probability >= 0.5).
+#pragma once
+
+#include "civnav/beacons/store.h"
+
+namespace civnav::beacons {
+
+struct RangeModel {
+  double dz_m = 0.0;           ///< beacon-tag height difference
+  double sigma_m = 0.1;        ///< line-of-sight range noise
+  double outlier_prob = 0.05;  ///< weight of the uniform component, [0, 1)
+  double max_range_m = 100.0;  ///< support of the uniform component
+};
+
+/// Range calibration in effect for one particle: z = scale * d + bias.
+struct RangeCalibration {
+  double scale = 1.0;
+  double bias_m = 0.0;
+};
+
+/// The predicted range and its Jacobian with respect to the beacon's (x, y).
+struct RangePrediction {
+  double range_m = 0.0;
+  double dh_dx = 0.0, dh_dy = 0.0;
+};
+RangePrediction PredictRange(const Pose2& robot, double bx, double by, const RangeModel& m,
+                             const RangeCalibration& cal);
+
+struct RangeUpdate {
+  double log_likelihood = 0.0;  ///< log of the mixture density (eq. 7 mixed with the uniform)
+  double inlier_prob = 1.0;     ///< posterior probability of the Gaussian component
+  double innovation_m = 0.0;
+  double innovation_var = 0.0;  ///< Z
+  bool applied = false;         ///< the Kalman update was applied to the beacon
+};
+
+/// Updates `b` (in place) with range `z_m` from `robot`; returns the weight factor. A
+/// non-finite result leaves `b` unchanged and returns log_likelihood = -inf with applied = false.
+RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeModel& m,
+                         const RangeCalibration& cal);
+
+}  // namespace civnav::beacons

@@ -1,0 +1,75 @@
+// Settings of range-only FastSLAM (BeaconSlam) and their loader from a strict INI file.
+//
+// Sections and keys of config/beacon_slam.ini (every key optional; the defaults are below):
+//   [particles]   count = 100, seed = 1, resample_beta = 0.5 (resample when N_eff/N < beta: eq. 8)
+//   [range]       dz_m = 0, sigma_m = 0.1, outlier_prob = 0.05, max_range_m = 150
+//   [motion]      sigma_xy_per_m = 0.02, sigma_xy_m = 0.002, sigma_theta_per_rad = 0.02,
+//                 sigma_theta_per_m = 0.002, sigma_theta_rad = 0.0005, max_step_m = 5,
+//                 max_step_rad = 1.5
+//   [heading_bias] prior_sigma_rad_per_m = 0.0005, walk_sigma_rad_per_m = 0.00002 (per sqrt(m))
+//   [calibration] mode = global | none, scale_prior_sigma = 0.03, bias_prior_sigma_m = 0.3,
+//                 scale_walk_sigma = 0.0002, bias_walk_sigma_m = 0.002 (per range update)
+//   [init]        min_samples = 8, max_samples = 60, min_baseline_m = 3, decide_chi2 = 9,
+//                 max_rms_sigma = 3, max_sigma_m = 3, sigma_floor_m = 0.3
+//   [map]         new_beacons = true, converged_sigma_m = 0.5, ambiguous_share = 0.05
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "civnav/beacons/range_model.h"
+#include "civnav/beacons/trilateration.h"
+#include "civnav/core/config.h"
+
+namespace civnav::beacons {
+
+/// Odometry noise per step: sigma_xy = sigma_xy_m + sigma_xy_per_m * |step|, sigma_theta =
+/// sigma_theta_rad + sigma_theta_per_rad * |dtheta| + sigma_theta_per_m * |step|.
+struct MotionNoise {
+  double sigma_xy_per_m = 0.02;
+  double sigma_xy_m = 0.002;
+  double sigma_theta_per_rad = 0.02;
+  double sigma_theta_per_m = 0.002;
+  double sigma_theta_rad = 0.0005;
+  double max_step_m = 5.0;  ///< a larger increment is rejected as a jump
+  double max_step_rad = 1.5;
+};
+
+/// Heading bias state of each particle: theta += bias * |step|, bias a random walk.
+struct HeadingBiasModel {
+  double prior_sigma_rad_per_m = 0.0005;
+  double walk_sigma_rad_per_m = 0.00002;  ///< per sqrt(metre travelled)
+};
+
+/// Online range calibration z = scale * d + bias, one (scale, bias) per particle (global).
+struct CalibrationModel {
+  bool enabled = true;  ///< mode = global; false: mode = none (scale 1, bias 0)
+  double scale_prior_sigma = 0.03;
+  double bias_prior_sigma_m = 0.3;
+  double scale_walk_sigma = 0.0002;  ///< per range update
+  double bias_walk_sigma_m = 0.002;
+};
+
+struct BeaconSlamSettings {
+  int particles = 100;
+  uint64_t seed = 1;
+  double resample_beta = 0.5;
+  RangeModel range{0.0, 0.1, 0.05, 150.0};
+  MotionNoise motion;
+  HeadingBiasModel heading_bias;
+  CalibrationModel calibration;
+  TrilaterationOptions init{0.0, 0.1, 8, 3.0, 9.0, 3.0, 3.0, 30};
+  int init_max_samples = 60;        ///< sliding window of gathered ranges per beacon
+  double init_sigma_floor_m = 0.3;  ///< added (in quadrature) to a new beacon's sigma
+  bool new_beacons = true;          ///< false: ranges to beacons not in the map are counted, unused
+  double converged_sigma_m = 0.5;
+  double ambiguous_share = 0.05;
+
+  /// Checks every field; the message names the field, its value and the rule.
+  bool IsValid(std::string* error) const;
+};
+
+/// Reads the sections above from `c`. Throws ConfigError naming file, section and key.
+BeaconSlamSettings LoadBeaconSlamSettings(const Config& c);
+
+}  // namespace civnav::beacons

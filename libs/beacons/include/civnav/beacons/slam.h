@@ -1,0 +1,119 @@
+// Range-only FastSLAM of ID'd beacons and the robot path (the paper's section 4).
+//
+// BeaconSlam runs MRPT's mrpt::bayes::CParticleFilter (standard proposal, systematic resampling
+// when the normalised N_eff = 1 / (N sum w^2) falls below resample_beta: eq. 8 with beta = 0.5) on
+// civnav's particle set. A particle is a path hypothesis with its own heading bias and range
+// calibration, and one 2D Kalman filter per beacon, all held in a shared copy-on-write Store.
+// Each odometry increment is one filter step (an action, no observation), so every particle's
+// path has one pose per odometry step; each set of ranges is one step with an observation.
+// Weights are the paper's equation 7 in log space (mixed with an outlier density: range_model.h).
+//
+// New beacons are gathered per ID in the odometry frame until Trilaterate() accepts them, then
+// seeded in every particle (mapped through the particle's pose); when two mirror hypotheses
+// remain, each particle draws one and the weights decide.
+//
+// Every input is checked before it reaches MRPT: non-finite values, negative or too long ranges,
+// odometry jumps are counted in Counters and skipped, never asserted on.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "civnav/beacons/range_model.h"
+#include "civnav/beacons/settings.h"
+#include "civnav/beacons/store.h"
+#include "civnav/beacons/trilateration.h"
+
+namespace civnav::beacons {
+
+/// One range of the robot's radio to a beacon.
+struct RangeReading {
+  int32_t beacon_id = 0;
+  double range_m = 0.0;
+};
+
+/// What is known of a beacon: gathering ranges, initialised with two mirror hypotheses that the
+/// particles still disagree on, tracked, or converged (largest sigma <= converged_sigma_m).
+enum class BeaconState { kGathering, kAmbiguous, kTracking, kConverged };
+const char* ToString(BeaconState s);
+
+struct BeaconEstimate {
+  int32_t id = 0;
+  BeaconState state = BeaconState::kGathering;
+  double x = 0.0, y = 0.0;  ///< the best particle's mean (0 while gathering)
+  double sxx = 0.0, sxy = 0.0, syy = 0.0;
+  uint64_t ranges = 0;          ///< ranges accepted for this beacon
+  double minority_share = 0.0;  ///< weight of the particles holding the other mirror hypothesis
+};
+
+/// Counted rejections and events; every input is accepted or counted once under one kind.
+struct Counters {
+  uint64_t odometry = 0, ranges = 0;  ///< accepted
+  uint64_t nonfinite_odometry = 0, odometry_jump = 0;
+  uint64_t nonfinite_range = 0, bad_range = 0, unknown_beacon = 0;
+  uint64_t steps = 0, resamplings = 0, beacons_initialised = 0, weight_resets = 0;
+  uint64_t outliers = 0;  ///< particle-range pairs judged outliers (not a rejection of input)
+};
+
+class BeaconSlam {
+ public:
+  /// Throws std::invalid_argument naming the first invalid setting.
+  explicit BeaconSlam(const BeaconSlamSettings& settings);
+  ~BeaconSlam();
+  BeaconSlam(const BeaconSlam&) = delete;
+  BeaconSlam& operator=(const BeaconSlam&) = delete;
+
+  /// The robot's start (map frame); before any input. Default (0, 0, 0).
+  void SetInitialPose(const Pose2& world_T_robot, int64_t utime);
+  /// A beacon known in advance (surveyed, or a saved map): seeded in every particle.
+  void AddKnownBeacon(int32_t id, const BeaconHypothesis& b);
+
+  /// An odometry increment (robot frame at the start of the step). False when rejected.
+  bool Odometry(int64_t utime, double dx_m, double dy_m, double dtheta_rad);
+  /// Ranges taken at one instant. Returns how many were used (others counted).
+  int Ranges(int64_t utime, const std::vector<RangeReading>& ranges);
+
+  const Counters& counters() const { return counters_; }
+  const BeaconSlamSettings& settings() const { return settings_; }
+  size_t ParticleCount() const;
+
+  /// Every beacon ever ranged or added, by ID, from the highest-weight particle.
+  std::vector<BeaconEstimate> Map() const;
+  /// The highest-weight particle's path (one pose per odometry step, the initial pose first) and
+  /// the utime of each pose.
+  std::vector<Pose2> BestPath() const;
+  const std::vector<int64_t>& PathTimes() const { return path_utime_; }
+  Pose2 BestPose() const;
+  /// Weighted mean of the particles' range calibration and heading bias.
+  RangeCalibration MeanCalibration() const;
+  double MeanHeadingBias() const;
+  /// Normalised linear weights of the particles (sum 1) and N_eff / N after the last step.
+  std::vector<double> Weights() const;
+  double LastEss() const { return last_ess_; }
+  /// Store nodes reachable from the particles, and allocated in total.
+  Store::Counts SharedNodes() const;
+  Store::Counts AllocatedNodes() const;
+
+  class Particles;  // the CParticleFilterCapable implementation (slam.cpp)
+  struct Track;     // per-ID gathering state (slam.cpp)
+
+ private:
+  BeaconSlamSettings settings_;
+  Counters counters_;
+  std::unique_ptr<Particles> particles_;
+  std::unordered_map<int32_t, uint32_t> index_of_;
+  std::vector<std::unique_ptr<Track>> tracks_;
+  Pose2 odom_;  ///< dead-reckoned pose from the raw increments (map frame at start)
+  std::vector<int64_t> path_utime_;
+  double last_ess_ = 1.0;
+
+  uint32_t IndexOf(int32_t id, bool create);
+  void Step(const void* action, const void* observation);
+};
+
+}  // namespace civnav::beacons

@@ -1,0 +1,71 @@
+#include "civnav/beacons/range_model.h"
+
+#include <cmath>
+#include <limits>
+
+namespace civnav::beacons {
+
+RangePrediction PredictRange(const Pose2& robot, double bx, double by, const RangeModel& m,
+                             const RangeCalibration& cal) {
+  const double dx = bx - robot.x;
+  const double dy = by - robot.y;
+  const double d = std::sqrt(dx * dx + dy * dy + m.dz_m * m.dz_m);
+  RangePrediction p;
+  p.range_m = cal.scale * d + cal.bias_m;
+  if (d > 1e-9) {
+    p.dh_dx = cal.scale * dx / d;
+    p.dh_dy = cal.scale * dy / d;
+  }
+  return p;
+}
+
+RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeModel& m,
+                         const RangeCalibration& cal) {
+  RangeUpdate u;
+  const RangePrediction p = PredictRange(robot, b.x, b.y, m, cal);
+  const double hx = p.dh_dx, hy = p.dh_dy;
+  // P H^T
+  const double phx = b.sxx * hx + b.sxy * hy;
+  const double phy = b.sxy * hx + b.syy * hy;
+  const double Z = hx * phx + hy * phy + m.sigma_m * m.sigma_m;
+  const double nu = z_m - p.range_m;
+  u.innovation_m = nu;
+  u.innovation_var = Z;
+  const double log_gauss = -0.5 * (std::log(2.0 * M_PI * Z) + nu * nu / Z);
+  const double log_in = std::log1p(-m.outlier_prob) + log_gauss;
+  if (m.outlier_prob > 0.0) {
+    const double log_out = std::log(m.outlier_prob / m.max_range_m);
+    const double hi = std::max(log_in, log_out);
+    u.log_likelihood = hi + std::log(std::exp(log_in - hi) + std::exp(log_out - hi));
+    u.inlier_prob = std::exp(log_in - u.log_likelihood);
+  } else {
+    u.log_likelihood = log_in;
+    u.inlier_prob = 1.0;
+  }
+  if (!std::isfinite(u.log_likelihood) || !(Z > 0.0)) {
+    u.log_likelihood = -std::numeric_limits<double>::infinity();
+    u.inlier_prob = 0.0;
+    return u;
+  }
+  if (u.inlier_prob < 0.5) return u;
+  const double kx = phx / Z, ky = phy / Z;
+  const double nx = b.x + kx * nu, ny = b.y + ky * nu;
+  // Joseph-free form P - K Z K^T, symmetric by construction.
+  const double sxx = b.sxx - kx * kx * Z;
+  const double sxy = b.sxy - kx * ky * Z;
+  const double syy = b.syy - ky * ky * Z;
+  if (!(std::isfinite(nx) && std::isfinite(ny) && sxx > 0.0 && syy > 0.0 &&
+        sxx * syy - sxy * sxy > 0.0)) {
+    return u;
+  }
+  b.x = nx;
+  b.y = ny;
+  b.sxx = sxx;
+  b.sxy = sxy;
+  b.syy = syy;
+  ++b.updates;
+  u.applied = true;
+  return u;
+}
+
+}  // namespace civnav::beacons

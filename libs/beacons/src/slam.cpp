@@ -1,0 +1,456 @@
+#include "civnav/beacons/slam.h"
+
+#include <mrpt/bayes/CParticleFilter.h>
+#include <mrpt/bayes/CParticleFilterData.h>
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CObservationBeaconRanges.h>
+#include <mrpt/obs/CSensoryFrame.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <stdexcept>
+
+namespace civnav::beacons {
+
+const char* ToString(BeaconState s) {
+  switch (s) {
+    case BeaconState::kGathering:
+      return "gathering";
+    case BeaconState::kAmbiguous:
+      return "ambiguous";
+    case BeaconState::kTracking:
+      return "tracking";
+    case BeaconState::kConverged:
+      return "converged";
+  }
+  return "?";
+}
+
+namespace {
+
+/// One particle: a path hypothesis, its map, its heading bias and range calibration. Copying it
+/// copies handles only (the Store shares the rest).
+struct ParticleState {
+  Pose2 pose;
+  PathRef path;
+  MapRoot map;
+  uint32_t token = 0;
+  double heading_bias = 0.0;  ///< rad per metre travelled, added to the odometry's dtheta
+  RangeCalibration cal;
+};
+
+Pose2 Compose(const Pose2& a, double dx, double dy, double dtheta) {
+  const double c = std::cos(a.theta), s = std::sin(a.theta);
+  Pose2 r{a.x + c * dx - s * dy, a.y + s * dx + c * dy, a.theta + dtheta};
+  r.theta = std::atan2(std::sin(r.theta), std::cos(r.theta));
+  return r;
+}
+
+/// What a step's ranges do in the particles, parallel to the observation's measurements.
+struct RangeJob {
+  uint32_t index = 0;
+  bool init = false;  ///< seed the beacon from `result`; else update it
+  TrilaterationResult result;
+  Pose2 odom;  ///< odometry-frame pose the hypotheses are relative to
+};
+
+}  // namespace
+
+struct BeaconSlam::Track {
+  int32_t id = 0;
+  bool seeded = false;  ///< in every particle's map
+  int hypotheses = 0;
+  uint64_t ranges = 0;
+  std::deque<RangeSample> samples;
+};
+
+class BeaconSlam::Particles
+    : public mrpt::bayes::CParticleFilterData<ParticleState>,
+      public mrpt::bayes::CParticleFilterDataImpl<
+          BeaconSlam::Particles, mrpt::bayes::CParticleFilterData<ParticleState>::CParticleList> {
+ public:
+  using Base = mrpt::bayes::CParticleFilterDataImpl<
+      BeaconSlam::Particles, mrpt::bayes::CParticleFilterData<ParticleState>::CParticleList>;
+
+  Particles(const BeaconSlamSettings& s, Counters& counters)
+      : settings(s), counters(counters), rng(s.seed) {}
+
+  const BeaconSlamSettings& settings;
+  Counters& counters;
+  Store store;
+  std::mt19937_64 rng;
+  std::vector<RangeJob> jobs;  ///< this step's ranges (the observation carries the same)
+
+  double Normal(double sigma) {
+    if (!(sigma > 0.0)) return 0.0;
+    return std::normal_distribution<double>(0.0, sigma)(rng);
+  }
+
+  /// After MRPT has resampled: every particle gets a fresh owner token, since the survivors now
+  /// share their nodes.
+  void performSubstitution(const std::vector<size_t>& indx) override {
+    Base::performSubstitution(indx);
+    for (auto& p : m_particles) p.d->token = store.NewToken();
+    ++counters.resamplings;
+  }
+
+  std::vector<MapRoot> Maps() const {
+    std::vector<MapRoot> r;
+    for (const auto& p : m_particles) r.push_back(p.d->map);
+    return r;
+  }
+  std::vector<PathRef> Paths() const {
+    std::vector<PathRef> r;
+    for (const auto& p : m_particles) r.push_back(p.d->path);
+    return r;
+  }
+  size_t Best() const {
+    size_t best = 0;
+    for (size_t i = 1; i < m_particles.size(); ++i) {
+      if (m_particles[i].log_w > m_particles[best].log_w) best = i;
+    }
+    return best;
+  }
+
+ protected:
+  void prediction_and_update_pfStandardProposal(
+      const mrpt::obs::CActionCollection* action, const mrpt::obs::CSensoryFrame* observation,
+      const mrpt::bayes::CParticleFilter::TParticleFilterOptions&) override {
+    if (action != nullptr) {
+      const auto move = action->getActionByClass<mrpt::obs::CActionRobotMovement2D>();
+      if (move) Predict(move->rawOdometryIncrementReading);
+    }
+    if (observation != nullptr) {
+      const auto obs = observation->getObservationByClass<mrpt::obs::CObservationBeaconRanges>();
+      if (obs && obs->sensedData.size() == jobs.size()) Update(*obs);
+    }
+  }
+
+ private:
+  void Predict(const mrpt::poses::CPose2D& inc) {
+    const MotionNoise& m = settings.motion;
+    const double ds = std::hypot(inc.x(), inc.y());
+    const double s_xy = m.sigma_xy_m + m.sigma_xy_per_m * ds;
+    const double s_th =
+        m.sigma_theta_rad + m.sigma_theta_per_rad * std::fabs(inc.phi()) + m.sigma_theta_per_m * ds;
+    const double walk = settings.heading_bias.walk_sigma_rad_per_m * std::sqrt(ds);
+    for (auto& part : m_particles) {
+      ParticleState& p = *part.d;
+      const double dth = inc.phi() + Normal(s_th) + p.heading_bias * ds;
+      p.pose = Compose(p.pose, inc.x() + Normal(s_xy), inc.y() + Normal(s_xy), dth);
+      p.heading_bias += Normal(walk);
+      store.Append(p.path, p.pose);
+    }
+  }
+
+  void Seed(ParticleState& p, size_t particle, const RangeJob& job) {
+    const int k = job.result.count == 2 ? static_cast<int>((particle + rng()) & 1u) : 0;
+    const BeaconHypothesis& h = job.result.hypotheses[k];
+    // Odometry frame -> this particle's map frame: world_T_particle * odom_T_robot^-1.
+    const double dth = p.pose.theta - job.odom.theta;
+    const double c0 = std::cos(job.odom.theta), s0 = std::sin(job.odom.theta);
+    const double lx = c0 * (h.x - job.odom.x) + s0 * (h.y - job.odom.y);
+    const double ly = -s0 * (h.x - job.odom.x) + c0 * (h.y - job.odom.y);
+    const double c = std::cos(p.pose.theta), s = std::sin(p.pose.theta);
+    Beacon b;
+    b.x = p.pose.x + c * lx - s * ly;
+    b.y = p.pose.y + s * lx + c * ly;
+    const double cr = std::cos(dth), sr = std::sin(dth);
+    // R S R^T
+    const double a = cr * h.sxx - sr * h.sxy, bb = cr * h.sxy - sr * h.syy;
+    const double d = sr * h.sxx + cr * h.sxy, e = sr * h.sxy + cr * h.syy;
+    const double floor2 = settings.init_sigma_floor_m * settings.init_sigma_floor_m;
+    b.sxx = a * cr - bb * sr + floor2;
+    b.sxy = a * sr + bb * cr;
+    b.syy = d * sr + e * cr + floor2;
+    b.hypothesis = static_cast<uint8_t>(k);
+    store.Set(p.map, job.index, b, p.token);
+  }
+
+  void Update(const mrpt::obs::CObservationBeaconRanges& obs) {
+    const CalibrationModel& cm = settings.calibration;
+    double max_w = -std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < m_particles.size(); ++i) {
+      ParticleState& p = *m_particles[i].d;
+      double log_w = 0.0;
+      for (size_t j = 0; j < jobs.size(); ++j) {
+        const RangeJob& job = jobs[j];
+        if (job.init) {
+          Seed(p, i, job);
+          continue;
+        }
+        const Beacon* prior = store.Get(p.map, job.index);
+        if (prior == nullptr) continue;
+        if (cm.enabled) {
+          p.cal.scale += Normal(cm.scale_walk_sigma);
+          p.cal.bias_m += Normal(cm.bias_walk_sigma_m);
+        }
+        Beacon b = *prior;
+        const RangeUpdate u =
+            UpdateBeacon(b, p.pose, obs.sensedData[j].sensedDistance, settings.range, p.cal);
+        log_w += u.log_likelihood;
+        if (u.applied) {
+          store.Set(p.map, job.index, b, p.token);
+        } else {
+          ++counters.outliers;
+        }
+      }
+      m_particles[i].log_w += log_w;
+      if (std::isfinite(m_particles[i].log_w)) max_w = std::max(max_w, m_particles[i].log_w);
+    }
+    // Keep MRPT's normalisation finite: no NaN or -inf weight ever reaches it.
+    if (!std::isfinite(max_w)) {
+      for (auto& part : m_particles) part.log_w = 0.0;
+      ++counters.weight_resets;
+      return;
+    }
+    for (auto& part : m_particles) {
+      if (!std::isfinite(part.log_w) || part.log_w < max_w - 700.0) part.log_w = max_w - 700.0;
+    }
+  }
+};
+
+BeaconSlam::BeaconSlam(const BeaconSlamSettings& settings) : settings_(settings) {
+  std::string error;
+  if (!settings_.IsValid(&error)) throw std::invalid_argument("BeaconSlam: " + error);
+  settings_.init.dz_m = settings_.range.dz_m;
+  settings_.init.sigma_m = settings_.range.sigma_m;
+  particles_ = std::make_unique<Particles>(settings_, counters_);
+  auto& ps = particles_->m_particles;
+  ps.resize(static_cast<size_t>(settings_.particles));
+  for (auto& part : ps) {
+    part.d.reset(new ParticleState());
+    part.log_w = 0.0;
+    ParticleState& p = *part.d;
+    p.token = particles_->store.NewToken();
+    p.heading_bias = particles_->Normal(settings_.heading_bias.prior_sigma_rad_per_m);
+    if (settings_.calibration.enabled) {
+      p.cal.scale = 1.0 + particles_->Normal(settings_.calibration.scale_prior_sigma);
+      p.cal.bias_m = particles_->Normal(settings_.calibration.bias_prior_sigma_m);
+    }
+  }
+  SetInitialPose(Pose2{}, 0);
+}
+
+BeaconSlam::~BeaconSlam() = default;
+
+size_t BeaconSlam::ParticleCount() const { return particles_->m_particles.size(); }
+
+void BeaconSlam::SetInitialPose(const Pose2& pose, int64_t utime) {
+  if (!(std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.theta))) {
+    throw std::invalid_argument("BeaconSlam::SetInitialPose: non-finite pose");
+  }
+  if (path_utime_.size() > 1) {
+    throw std::logic_error("BeaconSlam::SetInitialPose: after odometry");
+  }
+  odom_ = pose;
+  path_utime_.assign(1, utime);
+  for (auto& part : particles_->m_particles) {
+    part.d->pose = pose;
+    part.d->path = PathRef{};
+    particles_->store.Append(part.d->path, pose);
+  }
+}
+
+uint32_t BeaconSlam::IndexOf(int32_t id, bool create) {
+  const auto it = index_of_.find(id);
+  if (it != index_of_.end()) return it->second;
+  if (!create) return UINT32_MAX;
+  const auto index = static_cast<uint32_t>(tracks_.size());
+  index_of_.emplace(id, index);
+  tracks_.push_back(std::make_unique<Track>());
+  tracks_.back()->id = id;
+  return index;
+}
+
+void BeaconSlam::AddKnownBeacon(int32_t id, const BeaconHypothesis& b) {
+  if (!(std::isfinite(b.x) && std::isfinite(b.y) && b.sxx > 0 && b.syy > 0 &&
+        b.sxx * b.syy > b.sxy * b.sxy)) {
+    throw std::invalid_argument("BeaconSlam::AddKnownBeacon: invalid mean or covariance");
+  }
+  const uint32_t index = IndexOf(id, true);
+  Track& t = *tracks_[index];
+  t.seeded = true;
+  t.hypotheses = 1;
+  t.samples.clear();
+  Beacon beacon;
+  beacon.x = b.x, beacon.y = b.y, beacon.sxx = b.sxx, beacon.sxy = b.sxy, beacon.syy = b.syy;
+  for (auto& part : particles_->m_particles) {
+    particles_->store.Set(part.d->map, index, beacon, part.d->token);
+  }
+}
+
+bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
+  if (!(std::isfinite(dx) && std::isfinite(dy) && std::isfinite(dtheta))) {
+    ++counters_.nonfinite_odometry;
+    return false;
+  }
+  if (std::hypot(dx, dy) > settings_.motion.max_step_m ||
+      std::fabs(dtheta) > settings_.motion.max_step_rad) {
+    ++counters_.odometry_jump;
+    return false;
+  }
+  ++counters_.odometry;
+  odom_ = Compose(odom_, dx, dy, dtheta);
+  path_utime_.push_back(utime);
+  mrpt::obs::CActionCollection actions;
+  mrpt::obs::CActionRobotMovement2D move;
+  move.rawOdometryIncrementReading = mrpt::poses::CPose2D(dx, dy, dtheta);
+  move.estimationMethod = mrpt::obs::CActionRobotMovement2D::emOdometry;
+  actions.insert(move);
+  particles_->jobs.clear();
+  Step(&actions, nullptr);
+  return true;
+}
+
+int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
+  std::vector<RangeJob> jobs;
+  auto obs = std::make_shared<mrpt::obs::CObservationBeaconRanges>();
+  int used = 0;
+  for (const RangeReading& r : ranges) {
+    if (!std::isfinite(r.range_m)) {
+      ++counters_.nonfinite_range;
+      continue;
+    }
+    if (r.range_m < 0.0 || r.range_m > settings_.range.max_range_m) {
+      ++counters_.bad_range;
+      continue;
+    }
+    const uint32_t index = IndexOf(r.beacon_id, settings_.new_beacons);
+    if (index == UINT32_MAX) {
+      ++counters_.unknown_beacon;
+      continue;
+    }
+    ++counters_.ranges;
+    ++used;
+    Track& t = *tracks_[index];
+    ++t.ranges;
+    RangeJob job;
+    job.index = index;
+    if (!t.seeded) {
+      t.samples.push_back(RangeSample{odom_.x, odom_.y, r.range_m});
+      while (static_cast<int>(t.samples.size()) > settings_.init_max_samples) {
+        t.samples.pop_front();
+      }
+      job.result =
+          Trilaterate(std::vector<RangeSample>(t.samples.begin(), t.samples.end()), settings_.init);
+      if (job.result.status != TrilaterationStatus::kUnique &&
+          job.result.status != TrilaterationStatus::kAmbiguous) {
+        continue;  // still gathering
+      }
+      job.init = true;
+      job.odom = odom_;
+      t.seeded = true;
+      t.hypotheses = job.result.count;
+      t.samples.clear();
+      ++counters_.beacons_initialised;
+    }
+    mrpt::obs::CObservationBeaconRanges::TMeasurement m;
+    m.beaconID = r.beacon_id;
+    m.sensedDistance = static_cast<float>(r.range_m);
+    obs->sensedData.push_back(m);
+    jobs.push_back(std::move(job));
+  }
+  if (jobs.empty()) return used;
+  obs->timestamp = mrpt::Clock::fromDouble(static_cast<double>(utime) * 1e-6);
+  mrpt::obs::CSensoryFrame frame;
+  frame.insert(obs);
+  particles_->jobs = std::move(jobs);
+  Step(nullptr, &frame);
+  particles_->jobs.clear();
+  return used;
+}
+
+void BeaconSlam::Step(const void* action, const void* observation) {
+  mrpt::bayes::CParticleFilter pf;
+  pf.setMinLoggingLevel(mrpt::system::LVL_ERROR);
+  pf.m_options.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
+  pf.m_options.resamplingMethod = mrpt::bayes::CParticleFilter::prSystematic;
+  pf.m_options.adaptiveSampleSize = false;
+  pf.m_options.BETA = settings_.resample_beta;
+  mrpt::bayes::CParticleFilter::TParticleFilterStats stats;
+  pf.executeOn(*particles_, static_cast<const mrpt::obs::CActionCollection*>(action),
+               static_cast<const mrpt::obs::CSensoryFrame*>(observation), &stats);
+  last_ess_ = stats.ESS_beforeResample;
+  ++counters_.steps;
+  if (particles_->store.CollectDue()) {
+    particles_->store.Collect(particles_->Maps(), particles_->Paths());
+  }
+}
+
+std::vector<double> BeaconSlam::Weights() const {
+  std::vector<double> log_w, w;
+  for (const auto& p : particles_->m_particles) log_w.push_back(p.log_w);
+  mrpt::bayes::CParticleFilterCapable::log2linearWeights(log_w, w);
+  return w;
+}
+
+std::vector<BeaconEstimate> BeaconSlam::Map() const {
+  const auto& ps = particles_->m_particles;
+  const size_t best = particles_->Best();
+  const std::vector<double> w = Weights();
+  std::vector<BeaconEstimate> out;
+  for (size_t index = 0; index < tracks_.size(); ++index) {
+    const Track& t = *tracks_[index];
+    BeaconEstimate e;
+    e.id = t.id;
+    e.ranges = t.ranges;
+    const Beacon* b = particles_->store.Get(ps[best].d->map, static_cast<uint32_t>(index));
+    if (b != nullptr) {
+      e.x = b->x, e.y = b->y, e.sxx = b->sxx, e.sxy = b->sxy, e.syy = b->syy;
+      if (t.hypotheses == 2) {
+        for (size_t i = 0; i < ps.size(); ++i) {
+          const Beacon* o = particles_->store.Get(ps[i].d->map, static_cast<uint32_t>(index));
+          if (o != nullptr && o->hypothesis != b->hypothesis) e.minority_share += w[i];
+        }
+      }
+      const double tr = e.sxx + e.syy, det = e.sxx * e.syy - e.sxy * e.sxy;
+      const double sigma_max = std::sqrt(0.5 * tr + std::sqrt(std::max(0.25 * tr * tr - det, 0.0)));
+      if (e.minority_share >= settings_.ambiguous_share) {
+        e.state = BeaconState::kAmbiguous;
+      } else if (sigma_max <= settings_.converged_sigma_m) {
+        e.state = BeaconState::kConverged;
+      } else {
+        e.state = BeaconState::kTracking;
+      }
+    }
+    out.push_back(e);
+  }
+  std::sort(out.begin(), out.end(),
+            [](const BeaconEstimate& a, const BeaconEstimate& b) { return a.id < b.id; });
+  return out;
+}
+
+std::vector<Pose2> BeaconSlam::BestPath() const {
+  return particles_->store.Poses(particles_->m_particles[particles_->Best()].d->path);
+}
+
+Pose2 BeaconSlam::BestPose() const { return particles_->m_particles[particles_->Best()].d->pose; }
+
+RangeCalibration BeaconSlam::MeanCalibration() const {
+  const std::vector<double> w = Weights();
+  RangeCalibration c{0.0, 0.0};
+  for (size_t i = 0; i < w.size(); ++i) {
+    c.scale += w[i] * particles_->m_particles[i].d->cal.scale;
+    c.bias_m += w[i] * particles_->m_particles[i].d->cal.bias_m;
+  }
+  return c;
+}
+
+double BeaconSlam::MeanHeadingBias() const {
+  const std::vector<double> w = Weights();
+  double b = 0.0;
+  for (size_t i = 0; i < w.size(); ++i) b += w[i] * particles_->m_particles[i].d->heading_bias;
+  return b;
+}
+
+Store::Counts BeaconSlam::SharedNodes() const {
+  return particles_->store.Reachable(particles_->Maps(), particles_->Paths());
+}
+
+Store::Counts BeaconSlam::AllocatedNodes() const { return particles_->store.Allocated(); }
+
+}  // namespace civnav::beacons
