@@ -6,4 +6,4 @@ civnav_add_library(beacons
     src/settings.cpp
     src/slam.cpp
   PUBLIC_DEPS civnav::core
-  PRIVATE_DEPS mrpt::bayes mrpt::obs mrpt::poses)
+  PRIVATE_DEPS mrpt::bayes mrpt::obs mrpt::poses mrpt::random)

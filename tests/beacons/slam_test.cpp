@@ -1,1 +1,230 @@
+#include "civnav/beacons/slam.h"
+
 #include <gtest/gtest.h>
+#include <mrpt/bayes/CParticleFilterCapable.h>
+#include <mrpt/random/RandomGenerators.h>
+
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "beacon_sim.h"
+
+namespace civnav::beacons {
+namespace {
+
+using testing::FourBeacons;
+using testing::SimBeacon;
+using testing::SimOptions;
+
+BeaconSlamSettings Settings(int particles = 200) {
+  BeaconSlamSettings s;
+  s.particles = particles;
+  s.seed = 3;
+  s.range.sigma_m = 0.1;
+  s.calibration.enabled = false;
+  return s;
+}
+
+double MaxError(const BeaconSlam& slam, const std::vector<SimBeacon>& truth) {
+  std::map<int32_t, SimBeacon> by_id;
+  for (const auto& b : truth) by_id[b.id] = b;
+  double worst = 0.0;
+  for (const BeaconEstimate& e : slam.Map()) {
+    if (e.state == BeaconState::kGathering) return INFINITY;
+    worst = std::max(worst, std::hypot(e.x - by_id[e.id].x, e.y - by_id[e.id].y));
+  }
+  return worst;
+}
+
+// Largest beacon error after the rigid SE(2) fit of the estimates onto the truth (range-only
+// data cannot observe a rotation about the start).
+double AlignedMaxError(const BeaconSlam& slam, const std::vector<SimBeacon>& truth) {
+  std::map<int32_t, SimBeacon> by_id;
+  for (const auto& b : truth) by_id[b.id] = b;
+  const auto map = slam.Map();
+  double ex = 0, ey = 0, tx = 0, ty = 0;
+  for (const auto& e : map) ex += e.x, ey += e.y, tx += by_id[e.id].x, ty += by_id[e.id].y;
+  const double n = static_cast<double>(map.size());
+  ex /= n, ey /= n, tx /= n, ty /= n;
+  double sc = 0, ss = 0;
+  for (const auto& e : map) {
+    const double ax = e.x - ex, ay = e.y - ey, bx = by_id[e.id].x - tx, by = by_id[e.id].y - ty;
+    sc += ax * bx + ay * by;
+    ss += ax * by - ay * bx;
+  }
+  const double th = std::atan2(ss, sc), c = std::cos(th), s = std::sin(th);
+  double worst = 0.0;
+  for (const auto& e : map) {
+    const double x = tx + c * (e.x - ex) - s * (e.y - ey);
+    const double y = ty + s * (e.x - ex) + c * (e.y - ey);
+    worst = std::max(worst, std::hypot(x - by_id[e.id].x, y - by_id[e.id].y));
+  }
+  return worst;
+}
+
+TEST(BeaconSlam, MapsFourBeaconsOnASimulatedRun) {
+  const auto beacons = FourBeacons();
+  SimOptions o;
+  BeaconSlam slam(Settings());
+  testing::Feed(slam, testing::Simulate(beacons, o));
+  const auto map = slam.Map();
+  ASSERT_EQ(map.size(), 4u);
+  for (const auto& e : map) EXPECT_EQ(e.state, BeaconState::kConverged) << e.id;
+  EXPECT_LT(MaxError(slam, beacons), 0.5);  // in the start pose's frame
+  EXPECT_LT(AlignedMaxError(slam, beacons), 0.2);
+  EXPECT_GT(slam.counters().resamplings, 0u);
+  EXPECT_EQ(slam.BestPath().size(), slam.PathTimes().size());
+  EXPECT_EQ(slam.BestPath().size(), slam.counters().odometry + 1);
+}
+
+TEST(BeaconSlam, SameSeedSameResult) {
+  const auto run = testing::Simulate(FourBeacons(), SimOptions{});
+  BeaconSlam a(Settings(50)), b(Settings(50));
+  testing::Feed(a, run);
+  testing::Feed(b, run);
+  const auto ma = a.Map(), mb = b.Map();
+  ASSERT_EQ(ma.size(), mb.size());
+  for (size_t i = 0; i < ma.size(); ++i) {
+    EXPECT_EQ(ma[i].x, mb[i].x);
+    EXPECT_EQ(ma[i].y, mb[i].y);
+  }
+}
+
+TEST(BeaconSlam, WeightsAndEffectiveSampleSize) {
+  BeaconSlamSettings s = Settings(100);
+  s.resample_beta = 1e-9;  // never resample: the weights of the last step stay visible
+  BeaconSlam slam(s);
+  slam.AddKnownBeacon(1, BeaconHypothesis{10.0, 0.0, 1.0, 0.0, 1.0, 0.0});
+  for (int i = 0; i < 10; ++i) slam.Odometry(i, 0.2, 0.0, 0.0);
+  slam.Ranges(20, {{1, 8.1}});
+  const std::vector<double> w = slam.Weights();
+  ASSERT_EQ(w.size(), 100u);
+  EXPECT_NEAR(std::accumulate(w.begin(), w.end(), 0.0), 1.0, 1e-12);
+  double sum2 = 0.0;
+  for (double x : w) sum2 += x * x;
+  EXPECT_NEAR(slam.LastEss(), 1.0 / (100 * sum2), 1e-9);  // MRPT's ESS(), normalised (eq. 8)
+  EXPECT_LT(slam.LastEss(), 1.0);
+  EXPECT_GT(*std::max_element(w.begin(), w.end()), *std::min_element(w.begin(), w.end()));
+  EXPECT_EQ(slam.counters().resamplings, 0u);
+}
+
+TEST(BeaconSlam, ResamplesBelowBetaAndResetsWeights) {
+  BeaconSlamSettings s = Settings(100);
+  s.resample_beta = 0.999;
+  s.motion.sigma_xy_per_m = 0.2;
+  BeaconSlam slam(s);
+  slam.AddKnownBeacon(1, BeaconHypothesis{10.0, 0.0, 1e-4, 0.0, 1e-4, 0.0});
+  for (int i = 0; i < 20; ++i) slam.Odometry(i, 0.2, 0.0, 0.0);  // the particles spread
+  slam.Ranges(20, {{1, 6.0}});  // the particles' predictions differ: N_eff drops
+  EXPECT_LT(slam.LastEss(), 0.999);
+  EXPECT_EQ(slam.counters().resamplings, 1u);
+  for (double x : slam.Weights()) EXPECT_NEAR(x, 0.01, 1e-12);
+}
+
+TEST(SystematicResampling, CopiesFollowTheWeights) {
+  // MRPT's prSystematic, as the filter uses it: particle i is copied floor or ceil of N w_i times.
+  const std::vector<double> w = {0.3, 0.25, 0.15, 0.1, 0.05, 0.05, 0.04, 0.03, 0.02, 0.01};
+  std::vector<double> log_w;
+  for (double x : w) log_w.push_back(std::log(x) + 3.0);  // log weights need no normalising
+  for (uint32_t seed = 1; seed <= 20; ++seed) {
+    mrpt::random::getRandomGenerator().randomize(seed);
+    std::vector<size_t> idx;
+    mrpt::bayes::CParticleFilterCapable::computeResampling(
+        mrpt::bayes::CParticleFilter::prSystematic, log_w, idx);
+    ASSERT_EQ(idx.size(), w.size());
+    std::vector<int> count(w.size(), 0);
+    for (size_t i : idx) ++count[i];
+    for (size_t i = 0; i < w.size(); ++i) {
+      EXPECT_GE(count[i], static_cast<int>(std::floor(10 * w[i] + 1e-9))) << i;
+      EXPECT_LE(count[i], static_cast<int>(std::ceil(10 * w[i] - 1e-9))) << i;
+    }
+  }
+}
+
+TEST(BeaconSlam, ParticlesShareTheirMapsAfterResampling) {
+  std::vector<SimBeacon> many;
+  for (int i = 0; i < 500; ++i) many.push_back({i * 7 + 1, (i % 25) * 3.0, (i / 25) * 3.0});
+  BeaconSlamSettings s = Settings(100);
+  BeaconSlam slam(s);
+  for (const auto& b : many) slam.AddKnownBeacon(b.id, {b.x, b.y, 0.01, 0.0, 0.01, 0.0});
+  SimOptions o;
+  o.laps = 1;
+  testing::Feed(slam, testing::Simulate(many, o));
+  const Store::Counts shared = slam.SharedNodes();
+  // Without sharing: 100 particles x (32 leaves + 2 inner) map nodes, plus 100 full paths.
+  const size_t unshared = 100 * (32 + 2) + 100 * (slam.BestPath().size() / 32 + 1);
+  EXPECT_LT(shared.Nodes() * 4, unshared);
+  EXPECT_GE(slam.counters().resamplings, 5u);
+}
+
+TEST(BeaconSlam, StraightApproachIsAmbiguousUntilTheTurn) {
+  BeaconSlamSettings s = Settings(200);
+  BeaconSlam slam(s);
+  const int32_t id = 42;
+  const double bx = 8.0, by = -5.0;
+  auto range_from = [&](double x, double y) { return std::hypot(bx - x, by - y); };
+  double x = 0.0, y = 0.0;
+  for (int i = 0; i < 40; ++i) {  // 8 m straight along x
+    slam.Odometry(i, 0.2, 0.0, 0.0);
+    x += 0.2;
+    slam.Ranges(i, {{id, range_from(x, y)}});
+  }
+  ASSERT_EQ(slam.Map().size(), 1u);
+  EXPECT_EQ(slam.Map()[0].state, BeaconState::kAmbiguous);
+  EXPECT_GT(slam.Map()[0].minority_share, 0.2);
+  slam.Odometry(100, 0.0, 0.0, M_PI / 4);  // turn left, drive 6 m along y
+  slam.Odometry(101, 0.0, 0.0, M_PI / 4);
+  for (int i = 0; i < 30; ++i) {
+    slam.Odometry(102 + i, 0.2, 0.0, 0.0);
+    y += 0.2;
+    slam.Ranges(102 + i, {{id, range_from(x, y)}});
+  }
+  const BeaconEstimate e = slam.Map()[0];
+  EXPECT_NE(e.state, BeaconState::kAmbiguous);
+  EXPECT_LT(e.minority_share, 0.05);
+  EXPECT_NEAR(e.x, bx, 0.3);
+  EXPECT_NEAR(e.y, by, 0.3);
+}
+
+TEST(BeaconSlam, BadInputIsCountedAndNeverReachesTheFilter) {
+  BeaconSlamSettings s = Settings(20);
+  s.new_beacons = false;
+  BeaconSlam slam(s);
+  slam.AddKnownBeacon(1, BeaconHypothesis{10.0, 0.0, 1.0, 0.0, 1.0, 0.0});
+  EXPECT_FALSE(slam.Odometry(1, std::nan(""), 0, 0));
+  EXPECT_FALSE(slam.Odometry(2, 0, INFINITY, 0));
+  EXPECT_FALSE(slam.Odometry(3, 100.0, 0, 0));  // jump
+  EXPECT_TRUE(slam.Odometry(4, 0.1, 0, 0));
+  EXPECT_EQ(slam.Ranges(5, {{1, std::nan("")}, {1, -1.0}, {1, 1e6}, {2, 5.0}, {1, 9.9}}), 1);
+  // Ranges with no odometry at all, and an empty message, are fine too.
+  EXPECT_EQ(slam.Ranges(6, {}), 0);
+  const Counters& c = slam.counters();
+  EXPECT_EQ(c.nonfinite_odometry, 2u);
+  EXPECT_EQ(c.odometry_jump, 1u);
+  EXPECT_EQ(c.odometry, 1u);
+  EXPECT_EQ(c.nonfinite_range, 1u);
+  EXPECT_EQ(c.bad_range, 2u);
+  EXPECT_EQ(c.unknown_beacon, 1u);
+  EXPECT_EQ(c.ranges, 1u);
+  for (double w : slam.Weights()) EXPECT_TRUE(std::isfinite(w));
+  const Pose2 p = slam.BestPose();
+  EXPECT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.theta));
+  BeaconSlamSettings bad = s;
+  bad.particles = 0;
+  EXPECT_THROW(BeaconSlam{bad}, std::invalid_argument);
+}
+
+TEST(BeaconSlam, HeavyTailsSurviveNonLineOfSight) {
+  const auto beacons = FourBeacons();
+  SimOptions o;
+  o.outlier_prob = 0.15;
+  o.seed = 9;
+  BeaconSlam slam(Settings());
+  testing::Feed(slam, testing::Simulate(beacons, o));
+  EXPECT_LT(MaxError(slam, beacons), 0.5);
+  EXPECT_GT(slam.counters().outliers, 0u);
+}
+
+}  // namespace
+}  // namespace civnav::beacons

@@ -108,6 +108,8 @@ BeaconSlamSettings LoadBeaconSlamSettings(const Config& c) {
   t.decide_chi2 = c.GetDoubleOr("init", "decide_chi2", t.decide_chi2, nonneg);
   t.max_rms_sigma = c.GetDoubleOr("init", "max_rms_sigma", t.max_rms_sigma, pos);
   t.max_sigma_m = c.GetDoubleOr("init", "max_sigma_m", t.max_sigma_m, pos);
+  t.max_outlier_fraction = c.GetDoubleOr("init", "max_outlier_fraction", t.max_outlier_fraction,
+                                         Bounds{0.0, 0.5, false, true});
   s.init_sigma_floor_m = c.GetDoubleOr("init", "sigma_floor_m", s.init_sigma_floor_m, nonneg);
   t.dz_m = s.range.dz_m;
   t.sigma_m = s.range.sigma_m;

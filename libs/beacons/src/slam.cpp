@@ -6,6 +6,7 @@
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/obs/CObservationBeaconRanges.h>
 #include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/random/RandomGenerators.h>
 
 #include <algorithm>
 #include <cmath>
@@ -90,10 +91,15 @@ class BeaconSlam::Particles
   }
 
   /// After MRPT has resampled: every particle gets a fresh owner token, since the survivors now
-  /// share their nodes.
+  /// share their nodes, and an equal weight. (MRPT 2.5.8's performResampling resets the weights
+  /// only for an explicit output particle count; CParticleFilter::executeOn passes none, so the
+  /// old weights would survive resampling and count twice. Measured: tests/beacons/slam_test.)
   void performSubstitution(const std::vector<size_t>& indx) override {
     Base::performSubstitution(indx);
-    for (auto& p : m_particles) p.d->token = store.NewToken();
+    for (auto& p : m_particles) {
+      p.d->token = store.NewToken();
+      p.log_w = 0.0;
+    }
     ++counters.resamplings;
   }
 
@@ -372,6 +378,11 @@ void BeaconSlam::Step(const void* action, const void* observation) {
   pf.m_options.adaptiveSampleSize = false;
   pf.m_options.BETA = settings_.resample_beta;
   mrpt::bayes::CParticleFilter::TParticleFilterStats stats;
+  // MRPT draws the systematic offset from its global generator: seed it from ours, so a run
+  // depends on the settings' seed only (steps without an observation never resample).
+  if (observation != nullptr) {
+    mrpt::random::getRandomGenerator().randomize(static_cast<uint32_t>(particles_->rng()));
+  }
   pf.executeOn(*particles_, static_cast<const mrpt::obs::CActionCollection*>(action),
                static_cast<const mrpt::obs::CSensoryFrame*>(observation), &stats);
   last_ess_ = stats.ESS_beforeResample;

@@ -18,6 +18,9 @@ bool TrilaterationOptions::IsValid(std::string* error) const {
   if (!(max_rms_sigma > 0.0)) return fail("max_rms_sigma must be > 0");
   if (!(max_sigma_m > 0.0)) return fail("max_sigma_m must be > 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  if (!(max_outlier_fraction >= 0.0 && max_outlier_fraction < 0.5)) {
+    return fail("max_outlier_fraction must be in [0, 0.5)");
+  }
   return true;
 }
 
@@ -118,8 +121,10 @@ double MaxSigma(const BeaconHypothesis& h) {
 
 }  // namespace
 
-TrilaterationResult Trilaterate(const std::vector<RangeSample>& samples,
-                                const TrilaterationOptions& o) {
+namespace {
+
+// One fit on all of `samples`; on kInconsistent, hypotheses[0] holds the best fit (count 0).
+TrilaterationResult Solve(const std::vector<RangeSample>& samples, const TrilaterationOptions& o) {
   TrilaterationResult res;
   const size_t n = samples.size();
   if (static_cast<int>(n) < std::max(3, o.min_samples)) return res;
@@ -167,6 +172,7 @@ TrilaterationResult Trilaterate(const std::vector<RangeSample>& samples,
   if (!Covariance(fits[0], best) || MaxSigma(best) > o.max_sigma_m) return res;
   if (std::sqrt(best.chi2 / n) > o.max_rms_sigma) {
     res.status = TrilaterationStatus::kInconsistent;
+    res.hypotheses[0] = best;
     return res;
   }
   res.hypotheses[0] = best;
@@ -181,6 +187,33 @@ TrilaterationResult Trilaterate(const std::vector<RangeSample>& samples,
     res.status = TrilaterationStatus::kAmbiguous;
   }
   return res;
+}
+
+}  // namespace
+
+TrilaterationResult Trilaterate(const std::vector<RangeSample>& samples,
+                                const TrilaterationOptions& o) {
+  // Non-line-of-sight readings: drop the worst-fitting sample and refit, up to
+  // max_outlier_fraction.
+  std::vector<RangeSample> kept = samples;
+  const auto max_drop = static_cast<size_t>(o.max_outlier_fraction * samples.size());
+  TrilaterationResult r = Solve(kept, o);
+  size_t dropped = 0;
+  while (r.status == TrilaterationStatus::kInconsistent && dropped < max_drop) {
+    const BeaconHypothesis& h = r.hypotheses[0];
+    size_t worst = 0;
+    double worst_e = -1.0;
+    for (size_t i = 0; i < kept.size(); ++i) {
+      const double dx = h.x - kept[i].x, dy = h.y - kept[i].y;
+      const double e = std::fabs(std::sqrt(dx * dx + dy * dy + o.dz_m * o.dz_m) - kept[i].range_m);
+      if (e > worst_e) worst_e = e, worst = i;
+    }
+    kept.erase(kept.begin() + static_cast<std::ptrdiff_t>(worst));
+    ++dropped;
+    r = Solve(kept, o);
+  }
+  r.dropped = static_cast<int>(dropped);
+  return r;
 }
 
 }  // namespace civnav::beacons

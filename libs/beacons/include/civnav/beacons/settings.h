@@ -10,7 +10,8 @@
 //   [calibration] mode = global | none, scale_prior_sigma = 0.03, bias_prior_sigma_m = 0.3,
 //                 scale_walk_sigma = 0.0002, bias_walk_sigma_m = 0.002 (per range update)
 //   [init]        min_samples = 8, max_samples = 60, min_baseline_m = 3, decide_chi2 = 9,
-//                 max_rms_sigma = 3, max_sigma_m = 3, sigma_floor_m = 0.3
+//                 max_rms_sigma = 3, max_sigma_m = 3, max_outlier_fraction = 0.25,
+//                 sigma_floor_m = 0.3
 //   [map]         new_beacons = true, converged_sigma_m = 0.5, ambiguous_share = 0.05
 #pragma once
 

@@ -4,8 +4,9 @@
 // started from both sides of the principal axis of the robot positions: on a straight-line
 // approach the two mirror images of the beacon about that line explain the ranges equally, so
 // both are returned (kAmbiguous) until the path bends enough for the data to prefer one by more
-// than `decide_chi2` (chi-square units). Too few samples, too short a baseline, or a solution
-// whose standard deviation exceeds `max_sigma_m` never initialise a beacon.
+// than `decide_chi2` (chi-square units). Samples that do not fit (non-line-of-sight) are left out
+// one at a time, worst first, up to `max_outlier_fraction`. Too few samples, too short a baseline,
+// or a solution whose standard deviation exceeds `max_sigma_m` never initialise a beacon.
 #pragma once
 
 #include <array>
@@ -28,6 +29,8 @@ struct TrilaterationOptions {
   double max_rms_sigma = 3.0;   ///< best fit's RMS residual, in sigma_m
   double max_sigma_m = 3.0;     ///< largest standard deviation of an accepted solution
   int max_iterations = 30;
+  /// Inconsistent fits drop their worst sample and refit, up to this fraction of the samples.
+  double max_outlier_fraction = 0.25;
 
   bool IsValid(std::string* error) const;
 };
@@ -52,6 +55,7 @@ struct TrilaterationResult {
   int count = 0;  ///< hypotheses filled: 0, 1 or 2 (best first)
   std::array<BeaconHypothesis, 2> hypotheses{};
   double baseline_m = 0.0;
+  int dropped = 0;  ///< samples left out as outliers
 };
 
 TrilaterationResult Trilaterate(const std::vector<RangeSample>& samples,
