@@ -32,7 +32,8 @@ TEST(RangeModel, WeightIsEquationSevenWithoutOutliers) {
   // H = [1 0] here: Z = sxx + sigma^2.
   const double z = 10.4, Z = 0.5 + 0.04, nu = 0.4;
   Beacon c = b;
-  const RangeUpdate u = UpdateBeacon(c, robot, z, m, RangeCalibration{});
+  RangeCalibration cal;
+  const RangeUpdate u = UpdateBeacon(c, robot, z, m, cal);
   EXPECT_NEAR(u.log_likelihood, -0.5 * std::log(2 * M_PI * Z) - 0.5 * nu * nu / Z, 1e-12);
   ASSERT_TRUE(u.applied);
   // Kalman update: x += sxx/Z nu, sxx -= sxx^2/Z, sxy -= sxx sxy / Z.
@@ -49,14 +50,15 @@ TEST(RangeModel, OutlierIsBoundedAndLeavesTheBeacon) {
   Beacon b;
   b.x = 10, b.sxx = b.syy = 0.01;
   Beacon c = b;
-  const RangeUpdate u = UpdateBeacon(c, Pose2{}, 30.0, m, RangeCalibration{});
+  RangeCalibration cal;
+  const RangeUpdate u = UpdateBeacon(c, Pose2{}, 30.0, m, cal);
   EXPECT_FALSE(u.applied);
   EXPECT_LT(u.inlier_prob, 1e-6);
   EXPECT_NEAR(u.log_likelihood, std::log(0.05 / 100.0), 1e-6);  // the uniform floor
   EXPECT_EQ(c.x, b.x);
   EXPECT_EQ(c.updates, 0u);
   // A good reading is mostly Gaussian.
-  const RangeUpdate g = UpdateBeacon(c, Pose2{}, 10.05, m, RangeCalibration{});
+  const RangeUpdate g = UpdateBeacon(c, Pose2{}, 10.05, m, cal);
   EXPECT_TRUE(g.applied);
   EXPECT_GT(g.inlier_prob, 0.99);
 }
@@ -66,10 +68,29 @@ TEST(RangeModel, NonFiniteRangeChangesNothing) {
   Beacon b;
   b.x = 10, b.sxx = b.syy = 0.01;
   Beacon c = b;
-  const RangeUpdate u = UpdateBeacon(c, Pose2{}, std::nan(""), m, RangeCalibration{});
+  RangeCalibration cal;
+  const RangeUpdate u = UpdateBeacon(c, Pose2{}, std::nan(""), m, cal);
   EXPECT_FALSE(u.applied);
   EXPECT_TRUE(std::isinf(u.log_likelihood));
   EXPECT_EQ(c.x, 10.0);
+}
+
+TEST(RangeModel, CalibrationIsUpdatedJointly) {
+  // Beacon known exactly: the whole innovation goes to (scale, bias), by their prior covariance.
+  const RangeModel m{0.0, 0.1, 0.0, 100.0};
+  Beacon b;
+  b.x = 10, b.sxx = b.syy = 1e-12;
+  RangeCalibration cal;
+  cal.s_ss = 0.01, cal.s_bb = 0.04;
+  const RangeUpdate u = UpdateBeacon(b, Pose2{}, 10.5, m, cal);
+  ASSERT_TRUE(u.applied);
+  // H_c = [10, 1]: Z = 100 * 0.01 + 0.04 + 0.01 = 1.05.
+  EXPECT_NEAR(u.innovation_var, 1.05, 1e-9);
+  EXPECT_NEAR(cal.scale, 1.0 + 0.1 / 1.05 * 0.5, 1e-9);
+  EXPECT_NEAR(cal.bias_m, 0.04 / 1.05 * 0.5, 1e-9);
+  EXPECT_NEAR(cal.s_ss, 0.01 - 0.01 / 1.05, 1e-9);
+  EXPECT_NEAR(cal.s_sb, -0.004 / 1.05, 1e-9);
+  EXPECT_NEAR(b.x, 10.0, 1e-9);
 }
 
 }  // namespace

@@ -20,14 +20,18 @@ RangePrediction PredictRange(const Pose2& robot, double bx, double by, const Ran
 }
 
 RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeModel& m,
-                         const RangeCalibration& cal) {
+                         RangeCalibration& cal) {
   RangeUpdate u;
   const RangePrediction p = PredictRange(robot, b.x, b.y, m, cal);
   const double hx = p.dh_dx, hy = p.dh_dy;
   // P H^T
   const double phx = b.sxx * hx + b.sxy * hy;
   const double phy = b.sxy * hx + b.syy * hy;
-  const double Z = hx * phx + hy * phy + m.sigma_m * m.sigma_m;
+  // Calibration part: H_c = [d, 1] with d the geometric distance; P_c H_c^T.
+  const double d = cal.scale != 0.0 ? (p.range_m - cal.bias_m) / cal.scale : 0.0;
+  const double pcs = cal.s_ss * d + cal.s_sb;
+  const double pcb = cal.s_sb * d + cal.s_bb;
+  const double Z = hx * phx + hy * phy + d * pcs + pcb + m.sigma_m * m.sigma_m;
   const double nu = z_m - p.range_m;
   u.innovation_m = nu;
   u.innovation_var = Z;
@@ -57,6 +61,17 @@ RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeM
   if (!(std::isfinite(nx) && std::isfinite(ny) && sxx > 0.0 && syy > 0.0 &&
         sxx * syy - sxy * sxy > 0.0)) {
     return u;
+  }
+  if (cal.s_ss > 0.0 || cal.s_bb > 0.0) {
+    const double ks = pcs / Z, kb = pcb / Z;
+    const double c_ss = cal.s_ss - ks * ks * Z, c_sb = cal.s_sb - ks * kb * Z;
+    const double c_bb = cal.s_bb - kb * kb * Z;
+    if (std::isfinite(ks) && std::isfinite(kb) && c_ss >= 0.0 && c_bb >= 0.0 &&
+        c_ss * c_bb - c_sb * c_sb >= 0.0) {
+      cal.scale += ks * nu;
+      cal.bias_m += kb * nu;
+      cal.s_ss = c_ss, cal.s_sb = c_sb, cal.s_bb = c_bb;
+    }
   }
   b.x = nx;
   b.y = ny;

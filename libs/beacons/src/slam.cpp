@@ -190,9 +190,9 @@ class BeaconSlam::Particles
         }
         const Beacon* prior = store.Get(p.map, job.index);
         if (prior == nullptr) continue;
-        if (cm.enabled) {
-          p.cal.scale += Normal(cm.scale_walk_sigma);
-          p.cal.bias_m += Normal(cm.bias_walk_sigma_m);
+        if (cm.enabled) {  // process noise of the calibration between range updates
+          p.cal.s_ss += cm.scale_walk_sigma * cm.scale_walk_sigma;
+          p.cal.s_bb += cm.bias_walk_sigma_m * cm.bias_walk_sigma_m;
         }
         Beacon b = *prior;
         const RangeUpdate u =
@@ -234,8 +234,10 @@ BeaconSlam::BeaconSlam(const BeaconSlamSettings& settings) : settings_(settings)
     p.token = particles_->store.NewToken();
     p.heading_bias = particles_->Normal(settings_.heading_bias.prior_sigma_rad_per_m);
     if (settings_.calibration.enabled) {
-      p.cal.scale = 1.0 + particles_->Normal(settings_.calibration.scale_prior_sigma);
-      p.cal.bias_m = particles_->Normal(settings_.calibration.bias_prior_sigma_m);
+      p.cal.s_ss =
+          settings_.calibration.scale_prior_sigma * settings_.calibration.scale_prior_sigma;
+      p.cal.s_bb =
+          settings_.calibration.bias_prior_sigma_m * settings_.calibration.bias_prior_sigma_m;
     }
   }
   SetInitialPose(Pose2{}, 0);

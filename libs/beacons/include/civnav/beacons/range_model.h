@@ -23,10 +23,15 @@ struct RangeModel {
   double max_range_m = 100.0;  ///< support of the uniform component
 };
 
-/// Range calibration in effect for one particle: z = scale * d + bias.
+/// Range calibration of one particle, z = scale * d + bias, as a Gaussian (scale, bias) estimated
+/// with the beacons: each range update is a joint Kalman update of [beacon x, y, scale, bias]
+/// from block-diagonal prior covariance, keeping the two diagonal blocks afterwards (the
+/// cross-covariance is dropped, as in a decoupled filter; process noise keeps it from freezing).
+/// With zero covariance the calibration is a constant.
 struct RangeCalibration {
   double scale = 1.0;
   double bias_m = 0.0;
+  double s_ss = 0.0, s_sb = 0.0, s_bb = 0.0;  ///< covariance of (scale, bias)
 };
 
 /// The predicted range and its Jacobian with respect to the beacon's (x, y).
@@ -45,9 +50,10 @@ struct RangeUpdate {
   bool applied = false;         ///< the Kalman update was applied to the beacon
 };
 
-/// Updates `b` (in place) with range `z_m` from `robot`; returns the weight factor. A
-/// non-finite result leaves `b` unchanged and returns log_likelihood = -inf with applied = false.
+/// Updates `b` (and `cal`, when its covariance is not zero) in place with range `z_m` from
+/// `robot`; returns the weight factor. A non-finite result leaves both unchanged and returns
+/// log_likelihood = -inf with applied = false.
 RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeModel& m,
-                         const RangeCalibration& cal);
+                         RangeCalibration& cal);
 
 }  // namespace civnav::beacons

@@ -42,7 +42,8 @@ struct HeadingBiasModel {
   double walk_sigma_rad_per_m = 0.00002;  ///< per sqrt(metre travelled)
 };
 
-/// Online range calibration z = scale * d + bias, one (scale, bias) per particle (global).
+/// Online range calibration z = scale * d + bias, one Gaussian (scale, bias) per particle (global
+/// to all beacons), updated with every range (range_model.h); walk sigmas are its process noise.
 struct CalibrationModel {
   bool enabled = true;  ///< mode = global; false: mode = none (scale 1, bias 0)
   double scale_prior_sigma = 0.03;
