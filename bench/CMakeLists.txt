@@ -1,6 +1,6 @@
 find_package(benchmark REQUIRED)
 find_package(Ceres QUIET)
-foreach(d displacement structured_light features)
+foreach(d displacement structured_light features beacons)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

@@ -148,12 +148,13 @@ TEST(BeaconSlam, ParticlesShareTheirMapsAfterResampling) {
   BeaconSlamSettings s = Settings(100);
   BeaconSlam slam(s);
   for (const auto& b : many) slam.AddKnownBeacon(b.id, {b.x, b.y, 0.01, 0.0, 0.01, 0.0});
+  EXPECT_EQ(slam.SharedNodes().leaves, 125u);  // one map (500 / 4 leaves) for all 100 particles
   SimOptions o;
   o.laps = 1;
   testing::Feed(slam, testing::Simulate(many, o));
   const Store::Counts shared = slam.SharedNodes();
-  // Without sharing: 100 particles x (32 leaves + 2 inner) map nodes, plus 100 full paths.
-  const size_t unshared = 100 * (32 + 2) + 100 * (slam.BestPath().size() / 32 + 1);
+  // Without sharing: 100 particles x (125 leaves + 5 inner) map nodes, plus 100 full paths.
+  const size_t unshared = 100 * (125 + 5) + 100 * (slam.BestPath().size() / 32 + 1);
   EXPECT_LT(shared.Nodes() * 4, unshared);
   EXPECT_GE(slam.counters().resamplings, 5u);
 }

@@ -53,9 +53,9 @@ TEST(Store, WriteInOneParticleNeverShowsInAnother) {
   ASSERT_NE(s.Get(b, 5000), nullptr);
   // A second write by the same owner goes in place: b's nodes do not multiply.
   const size_t before = s.Allocated().Nodes();
-  s.Set(b, 8, At(-8), tb);
+  s.Set(b, 6, At(-6), tb);  // same leaf as 7
   EXPECT_EQ(s.Allocated().Nodes(), before);
-  EXPECT_EQ(s.Get(a, 8)->x, 8.0);
+  EXPECT_EQ(s.Get(a, 6)->x, 6.0);
 }
 
 TEST(Store, RandomisedAgainstCopiedVectors) {

@@ -152,6 +152,8 @@ class BeaconSlam::Particles
     }
   }
 
+ public:
+  /// Seeds `job`'s beacon in particle `p` (index `particle`) from its odometry-frame hypotheses.
   void Seed(ParticleState& p, size_t particle, const RangeJob& job) {
     const int k = job.result.count == 2 ? static_cast<int>((particle + rng()) & 1u) : 0;
     const BeaconHypothesis& h = job.result.hypotheses[k];
@@ -176,6 +178,7 @@ class BeaconSlam::Particles
     store.Set(p.map, job.index, b, p.token);
   }
 
+ private:
   void Update(const mrpt::obs::CObservationBeaconRanges& obs) {
     const CalibrationModel& cm = settings.calibration;
     double max_w = -std::numeric_limits<double>::infinity();
@@ -219,12 +222,24 @@ class BeaconSlam::Particles
   }
 };
 
+struct BeaconSlam::Filter {
+  mrpt::bayes::CParticleFilter pf;
+};
+
 BeaconSlam::BeaconSlam(const BeaconSlamSettings& settings) : settings_(settings) {
   std::string error;
   if (!settings_.IsValid(&error)) throw std::invalid_argument("BeaconSlam: " + error);
   settings_.init.dz_m = settings_.range.dz_m;
   settings_.init.sigma_m = settings_.range.sigma_m;
   particles_ = std::make_unique<Particles>(settings_, counters_);
+  filter_ = std::make_unique<Filter>();
+  mrpt::bayes::CParticleFilter& pf = filter_->pf;
+  pf.setMinLoggingLevel(mrpt::system::LVL_ERROR);
+  pf.m_options.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
+  pf.m_options.resamplingMethod = mrpt::bayes::CParticleFilter::prSystematic;
+  pf.m_options.adaptiveSampleSize = false;
+  pf.m_options.BETA = settings_.resample_beta;
+  index_of_.assign(64, {0, 0});
   auto& ps = particles_->m_particles;
   ps.resize(static_cast<size_t>(settings_.particles));
   for (auto& part : ps) {
@@ -263,14 +278,36 @@ void BeaconSlam::SetInitialPose(const Pose2& pose, int64_t utime) {
   }
 }
 
+namespace {
+size_t HashSlot(int32_t id, size_t mask) {  // Fibonacci hashing
+  return static_cast<size_t>(
+             (static_cast<uint64_t>(static_cast<uint32_t>(id)) * 0x9E3779B97F4A7C15ull) >> 20) &
+         mask;
+}
+}  // namespace
+
 uint32_t BeaconSlam::IndexOf(int32_t id, bool create) {
-  const auto it = index_of_.find(id);
-  if (it != index_of_.end()) return it->second;
+  const size_t mask = index_of_.size() - 1;
+  size_t slot = HashSlot(id, mask);
+  for (; index_of_[slot].second != 0; slot = (slot + 1) & mask) {
+    if (index_of_[slot].first == id) return index_of_[slot].second - 1;
+  }
   if (!create) return UINT32_MAX;
   const auto index = static_cast<uint32_t>(tracks_.size());
-  index_of_.emplace(id, index);
+  index_of_[slot] = {id, index + 1};
   tracks_.push_back(std::make_unique<Track>());
   tracks_.back()->id = id;
+  if (2 * tracks_.size() > index_of_.size()) {  // keep the load at most 1/2
+    std::vector<std::pair<int32_t, uint32_t>> old(2 * index_of_.size(), {0, 0});
+    old.swap(index_of_);
+    const size_t m = index_of_.size() - 1;
+    for (const auto& e : old) {
+      if (e.second == 0) continue;
+      size_t k = HashSlot(e.first, m);
+      while (index_of_[k].second != 0) k = (k + 1) & m;
+      index_of_[k] = e;
+    }
+  }
   return index;
 }
 
@@ -286,9 +323,44 @@ void BeaconSlam::AddKnownBeacon(int32_t id, const BeaconHypothesis& b) {
   t.samples.clear();
   Beacon beacon;
   beacon.x = b.x, beacon.y = b.y, beacon.sxx = b.sxx, beacon.sxy = b.sxy, beacon.syy = b.syy;
+  // The same beacon for all: written with a token no particle owns, so particles that shared a
+  // map before share it after (a node of that token holds only what every particle holds).
+  if (shared_token_ == 0) shared_token_ = particles_->store.NewToken();
+  MapRoot before{}, after{};
+  bool first = true;
   for (auto& part : particles_->m_particles) {
-    particles_->store.Set(part.d->map, index, beacon, part.d->token);
+    MapRoot& m = part.d->map;
+    if (!first && m.node == before.node && m.depth == before.depth) {
+      m = after;
+      continue;
+    }
+    first = false;
+    before = m;
+    particles_->store.Set(m, index, beacon, shared_token_);
+    after = m;
   }
+}
+
+void BeaconSlam::SeedBeacon(int32_t id, const BeaconHypothesis& b) {
+  if (!(std::isfinite(b.x) && std::isfinite(b.y) && b.sxx > 0 && b.syy > 0 &&
+        b.sxx * b.syy > b.sxy * b.sxy)) {
+    throw std::invalid_argument("BeaconSlam::SeedBeacon: invalid mean or covariance");
+  }
+  const uint32_t index = IndexOf(id, true);
+  Track& t = *tracks_[index];
+  t.seeded = true;
+  t.hypotheses = 1;
+  t.samples.clear();
+  RangeJob job;
+  job.index = index;
+  job.init = true;
+  job.result.count = 1;
+  job.result.hypotheses[0] = b;
+  job.odom = odom_;
+  for (size_t i = 0; i < particles_->m_particles.size(); ++i) {
+    particles_->Seed(*particles_->m_particles[i].d, i, job);
+  }
+  ++counters_.beacons_initialised;
 }
 
 bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
@@ -373,20 +445,14 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
 }
 
 void BeaconSlam::Step(const void* action, const void* observation) {
-  mrpt::bayes::CParticleFilter pf;
-  pf.setMinLoggingLevel(mrpt::system::LVL_ERROR);
-  pf.m_options.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
-  pf.m_options.resamplingMethod = mrpt::bayes::CParticleFilter::prSystematic;
-  pf.m_options.adaptiveSampleSize = false;
-  pf.m_options.BETA = settings_.resample_beta;
   mrpt::bayes::CParticleFilter::TParticleFilterStats stats;
   // MRPT draws the systematic offset from its global generator: seed it from ours, so a run
   // depends on the settings' seed only (steps without an observation never resample).
   if (observation != nullptr) {
     mrpt::random::getRandomGenerator().randomize(static_cast<uint32_t>(particles_->rng()));
   }
-  pf.executeOn(*particles_, static_cast<const mrpt::obs::CActionCollection*>(action),
-               static_cast<const mrpt::obs::CSensoryFrame*>(observation), &stats);
+  filter_->pf.executeOn(*particles_, static_cast<const mrpt::obs::CActionCollection*>(action),
+                        static_cast<const mrpt::obs::CSensoryFrame*>(observation), &stats);
   last_ess_ = stats.ESS_beforeResample;
   ++counters_.steps;
   if (particles_->store.CollectDue()) {

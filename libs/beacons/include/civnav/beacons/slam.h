@@ -70,8 +70,12 @@ class BeaconSlam {
 
   /// The robot's start (map frame); before any input. Default (0, 0, 0).
   void SetInitialPose(const Pose2& world_T_robot, int64_t utime);
-  /// A beacon known in advance (surveyed, or a saved map): seeded in every particle.
+  /// A beacon known in advance (surveyed, or a saved map), the same in every particle (map frame;
+  /// particles that share their maps keep sharing them).
   void AddKnownBeacon(int32_t id, const BeaconHypothesis& b);
+  /// A beacon located in the odometry frame by other means: seeded in every particle through the
+  /// particle's own pose, as a trilaterated beacon is (chi2 unused).
+  void SeedBeacon(int32_t id, const BeaconHypothesis& odometry_frame);
 
   /// An odometry increment (robot frame at the start of the step). False when rejected.
   bool Odometry(int64_t utime, double dx_m, double dy_m, double dtheta_rad);
@@ -101,16 +105,20 @@ class BeaconSlam {
 
   class Particles;  // the CParticleFilterCapable implementation (slam.cpp)
   struct Track;     // per-ID gathering state (slam.cpp)
+  struct Filter;    // MRPT's CParticleFilter with its options (slam.cpp)
 
  private:
   BeaconSlamSettings settings_;
   Counters counters_;
   std::unique_ptr<Particles> particles_;
-  std::unordered_map<int32_t, uint32_t> index_of_;
+  std::unique_ptr<Filter> filter_;
+  /// Beacon ID -> dense index: open addressing (linear probing), slots of (id, index + 1).
+  std::vector<std::pair<int32_t, uint32_t>> index_of_;
   std::vector<std::unique_ptr<Track>> tracks_;
   Pose2 odom_;  ///< dead-reckoned pose from the raw increments (map frame at start)
   std::vector<int64_t> path_utime_;
   double last_ess_ = 1.0;
+  uint32_t shared_token_ = 0;  ///< owner of the nodes AddKnownBeacon writes for every particle
 
   uint32_t IndexOf(int32_t id, bool create);
   void Step(const void* action, const void* observation);

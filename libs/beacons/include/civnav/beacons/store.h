@@ -1,14 +1,14 @@
 // Shared, copy-on-write storage of every particle's beacon map and path (range-only FastSLAM).
 //
 // A particle holds two small handles: a MapRoot (the root of a persistent array of Beacon, a trie
-// with 32-way inner nodes over leaves of 16 beacons, keyed by the beacon's dense index) and a
+// with 32-way inner nodes over leaves of 4 beacons, keyed by the beacon's dense index) and a
 // PathRef (the tail of a persistent list of 32-pose chunks). Copying a particle copies the two
 // handles, so resampling copies nothing big. Writing a beacon copies the nodes on its root-to-leaf
-// path (at most depth + 1 nodes: 3 with 100 to 8,192 beacons, 4 up to 262,144) unless the writing
-// particle owns them (nodes carry the owner token of the particle that made them; tokens are
-// renewed after each resampling, so a node owned by a token is seen by one particle only).
-// Appending a pose claims the next free slot of the tail chunk in place when no one has claimed
-// it; otherwise the chunk's prefix (at most 31 poses) is copied.
+// path (depth + 1 nodes: 2 up to 128 beacons, 3 up to 4,096, 4 up to 131,072, 5 up to 4.2 M) unless
+// the writing particle owns them (nodes carry the owner token of the particle that made them;
+// tokens are renewed after each resampling, so a node owned by a token is seen by one particle
+// only). Appending a pose claims the next free slot of the tail chunk in place when no one has
+// claimed it; otherwise the chunk's prefix (at most 31 poses) is copied.
 //
 // Nodes live in pools owned by the Store and are addressed by 32-bit indices, so a node copy is a
 // plain copy of its bytes and touches no other node (no reference counts). Memory is reclaimed by
@@ -56,10 +56,10 @@ struct PathRef {
 
 class Store {
  public:
-  static constexpr int kLeafBits = 4;   ///< 16 beacons per leaf
+  static constexpr int kLeafBits = 2;   ///< 4 beacons per leaf (a leaf copy is 4 cache lines)
   static constexpr int kInnerBits = 5;  ///< 32 children per inner node
   static constexpr uint32_t kChunkPoses = 32;
-  /// Largest beacon index + 1 (a trie of depth 6 holds 2^34 > 2^32).
+  /// Largest beacon index + 1 (a trie of depth 6 holds 2^32).
   static constexpr uint64_t kMaxBeacons = uint64_t{1} << 32;
 
   Store();

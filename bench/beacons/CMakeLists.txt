@@ -1,0 +1,5 @@
+#Cost per range update against the number of beacons, and resident memory(docs / beacons.md).
+add_executable(civnav_beacons_bench beacons_bench.cpp)
+    target_link_libraries(civnav_beacons_bench PRIVATE civnav::beacons benchmark::benchmark)
+        add_executable(civnav_beacons_memory beacons_memory.cpp)
+            target_link_libraries(civnav_beacons_memory PRIVATE civnav::beacons)
