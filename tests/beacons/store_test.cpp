@@ -90,6 +90,11 @@ TEST(Store, RandomisedAgainstCopiedVectors) {
       s.Collect(maps, {});
     }
   }
+  std::vector<const Beacon*> many;
+  for (int i = 0; i < N; i += 7) {
+    s.GetMany(maps, static_cast<uint32_t>(i), many);
+    for (int p = 0; p < P; ++p) EXPECT_EQ(many[p], s.Get(maps[p], static_cast<uint32_t>(i)));
+  }
   for (int p = 0; p < P; ++p) {
     for (int i = 0; i < N; ++i) {
       const Beacon* b = s.Get(maps[p], static_cast<uint32_t>(i));

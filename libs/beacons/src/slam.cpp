@@ -83,7 +83,9 @@ class BeaconSlam::Particles
   Counters& counters;
   Store store;
   std::mt19937_64 rng;
-  std::vector<RangeJob> jobs;  ///< this step's ranges (the observation carries the same)
+  std::vector<RangeJob> jobs;          ///< this step's ranges (the observation carries the same)
+  std::vector<MapRoot> roots_;         ///< scratch of Update
+  std::vector<const Beacon*> priors_;  ///< scratch of Update
 
   double Normal(double sigma) {
     if (!(sigma > 0.0)) return 0.0;
@@ -182,6 +184,13 @@ class BeaconSlam::Particles
   void Update(const mrpt::obs::CObservationBeaconRanges& obs) {
     const CalibrationModel& cm = settings.calibration;
     double max_w = -std::numeric_limits<double>::infinity();
+    // The common case, one range of a tracked beacon: fetch it from every particle at once.
+    const bool batch = jobs.size() == 1 && !jobs[0].init;
+    if (batch) {
+      roots_.clear();
+      for (const auto& part : m_particles) roots_.push_back(part.d->map);
+      store.GetMany(roots_, jobs[0].index, priors_);
+    }
     for (size_t i = 0; i < m_particles.size(); ++i) {
       ParticleState& p = *m_particles[i].d;
       double log_w = 0.0;
@@ -191,7 +200,7 @@ class BeaconSlam::Particles
           Seed(p, i, job);
           continue;
         }
-        const Beacon* prior = store.Get(p.map, job.index);
+        const Beacon* prior = batch ? priors_[i] : store.Get(p.map, job.index);
         if (prior == nullptr) continue;
         if (cm.enabled) {  // process noise of the calibration between range updates
           p.cal.s_ss += cm.scale_walk_sigma * cm.scale_walk_sigma;
@@ -311,16 +320,21 @@ uint32_t BeaconSlam::IndexOf(int32_t id, bool create) {
   return index;
 }
 
-void BeaconSlam::AddKnownBeacon(int32_t id, const BeaconHypothesis& b) {
+uint32_t BeaconSlam::Seeded(int32_t id, const BeaconHypothesis& b, const char* who) {
   if (!(std::isfinite(b.x) && std::isfinite(b.y) && b.sxx > 0 && b.syy > 0 &&
         b.sxx * b.syy > b.sxy * b.sxy)) {
-    throw std::invalid_argument("BeaconSlam::AddKnownBeacon: invalid mean or covariance");
+    throw std::invalid_argument(std::string(who) + ": invalid mean or covariance");
   }
   const uint32_t index = IndexOf(id, true);
   Track& t = *tracks_[index];
   t.seeded = true;
   t.hypotheses = 1;
   t.samples.clear();
+  return index;
+}
+
+void BeaconSlam::AddKnownBeacon(int32_t id, const BeaconHypothesis& b) {
+  const uint32_t index = Seeded(id, b, "BeaconSlam::AddKnownBeacon");
   Beacon beacon;
   beacon.x = b.x, beacon.y = b.y, beacon.sxx = b.sxx, beacon.sxy = b.sxy, beacon.syy = b.syy;
   // The same beacon for all: written with a token no particle owns, so particles that shared a
@@ -342,15 +356,7 @@ void BeaconSlam::AddKnownBeacon(int32_t id, const BeaconHypothesis& b) {
 }
 
 void BeaconSlam::SeedBeacon(int32_t id, const BeaconHypothesis& b) {
-  if (!(std::isfinite(b.x) && std::isfinite(b.y) && b.sxx > 0 && b.syy > 0 &&
-        b.sxx * b.syy > b.sxy * b.sxy)) {
-    throw std::invalid_argument("BeaconSlam::SeedBeacon: invalid mean or covariance");
-  }
-  const uint32_t index = IndexOf(id, true);
-  Track& t = *tracks_[index];
-  t.seeded = true;
-  t.hypotheses = 1;
-  t.samples.clear();
+  const uint32_t index = Seeded(id, b, "BeaconSlam::SeedBeacon");
   RangeJob job;
   job.index = index;
   job.init = true;

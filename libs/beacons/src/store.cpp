@@ -100,6 +100,34 @@ const Beacon* Store::Get(const MapRoot& root, uint32_t index) const {
   return b.present ? &b : nullptr;
 }
 
+void Store::GetMany(const std::vector<MapRoot>& roots, uint32_t index,
+                    std::vector<const Beacon*>& out) const {
+  const size_t n = roots.size();
+  std::vector<uint32_t> node(n);
+  std::vector<int> level(n);
+  int top = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const bool fits = roots[i].node != 0 && index < Capacity(roots[i].depth);
+    node[i] = fits ? roots[i].node : 0;
+    level[i] = roots[i].depth;
+    top = std::max(top, level[i]);
+  }
+  for (int l = top; l > 0; --l) {  // one level of every map per pass: independent loads
+    for (size_t i = 0; i < n; ++i) {
+      if (level[i] != l || node[i] == 0) continue;
+      const int shift = kLeafBits + kInnerBits * (l - 1);
+      node[i] = (*inner_)[node[i]].child[(index >> shift) & ((1u << kInnerBits) - 1)];
+      level[i] = l - 1;
+    }
+  }
+  out.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Beacon* b =
+        node[i] == 0 ? nullptr : &(*leaves_)[node[i]].item[index & ((1u << kLeafBits) - 1)];
+    out[i] = b != nullptr && b->present ? b : nullptr;
+  }
+}
+
 void Store::Set(MapRoot& root, uint32_t index, const Beacon& b, uint32_t token) {
   // Grow the trie until it can hold `index`: the old root becomes child 0 of a new root.
   while (index >= Capacity(root.depth)) {

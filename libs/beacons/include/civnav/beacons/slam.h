@@ -21,7 +21,6 @@
 #include <memory>
 #include <random>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "civnav/beacons/range_model.h"
@@ -121,6 +120,8 @@ class BeaconSlam {
   uint32_t shared_token_ = 0;  ///< owner of the nodes AddKnownBeacon writes for every particle
 
   uint32_t IndexOf(int32_t id, bool create);
+  /// Checks `b`, marks the beacon seeded; its index. Throws std::invalid_argument naming `who`.
+  uint32_t Seeded(int32_t id, const BeaconHypothesis& b, const char* who);
   void Step(const void* action, const void* observation);
 };
 

@@ -72,6 +72,10 @@ class Store {
 
   /// The beacon at `index`, or nullptr when the particle has none there.
   const Beacon* Get(const MapRoot& root, uint32_t index) const;
+  /// Get() for many maps at once, level by level, so that the memory loads of different maps
+  /// overlap: out[i] = Get(roots[i], index).
+  void GetMany(const std::vector<MapRoot>& roots, uint32_t index,
+               std::vector<const Beacon*>& out) const;
   /// Writes `b` at `index` in the map of the particle with owner token `token`, copying the nodes
   /// on the way that the token does not own. Other particles' maps never change.
   void Set(MapRoot& root, uint32_t index, const Beacon& b, uint32_t token);
