@@ -3,3 +3,6 @@ add_executable(civnav_beacons_bench beacons_bench.cpp)
     target_link_libraries(civnav_beacons_bench PRIVATE civnav::beacons benchmark::benchmark)
         add_executable(civnav_beacons_memory beacons_memory.cpp)
             target_link_libraries(civnav_beacons_memory PRIVATE civnav::beacons)
+# A first run on CMU Plaza 1 with a minimal reader of its text files (docs/beacons.md).
+add_executable(civnav_plaza_first_run plaza_first_run.cpp)
+target_link_libraries(civnav_plaza_first_run PRIVATE civnav::beacons)

@@ -47,6 +47,7 @@ inline BeaconSlamSettings Settings(int particles) {
   BeaconSlamSettings s;
   s.particles = particles;
   s.range.max_range_m = 400.0;
+  s.range.sigma_m = 0.1;  // the ranges of World
   return s;
 }
 

@@ -2,7 +2,7 @@
 //
 // Sections and keys of config/beacon_slam.ini (every key optional; the defaults are below):
 //   [particles]   count = 100, seed = 1, resample_beta = 0.5 (resample when N_eff/N < beta: eq. 8)
-//   [range]       dz_m = 0, sigma_m = 0.1, outlier_prob = 0.05, max_range_m = 150
+//   [range]       dz_m = 0, sigma_m = 0.5, outlier_prob = 0.05, max_range_m = 150
 //   [motion]      sigma_xy_per_m = 0.02, sigma_xy_m = 0.002, sigma_theta_per_rad = 0.02,
 //                 sigma_theta_per_m = 0.002, sigma_theta_rad = 0.0005, max_step_m = 5,
 //                 max_step_rad = 1.5
@@ -56,11 +56,11 @@ struct BeaconSlamSettings {
   int particles = 100;
   uint64_t seed = 1;
   double resample_beta = 0.5;
-  RangeModel range{0.0, 0.1, 0.05, 150.0};
+  RangeModel range{0.0, 0.5, 0.05, 150.0};
   MotionNoise motion;
   HeadingBiasModel heading_bias;
   CalibrationModel calibration;
-  TrilaterationOptions init{0.0, 0.1, 8, 3.0, 9.0, 3.0, 3.0, 30};
+  TrilaterationOptions init{0.0, 0.5, 8, 3.0, 9.0, 3.0, 3.0, 30};
   int init_max_samples = 60;        ///< sliding window of gathered ranges per beacon
   double init_sigma_floor_m = 0.3;  ///< added (in quadrature) to a new beacon's sigma
   bool new_beacons = true;          ///< false: ranges to beacons not in the map are counted, unused
