@@ -6,3 +6,5 @@ add_executable(civnav_beacons_bench beacons_bench.cpp)
 # A first run on CMU Plaza 1 with a minimal reader of its text files (docs/beacons.md).
 add_executable(civnav_plaza_first_run plaza_first_run.cpp)
 target_link_libraries(civnav_plaza_first_run PRIVATE civnav::beacons)
+add_executable(civnav_beacons_plot plot_cost.cpp)
+target_link_libraries(civnav_beacons_plot PRIVATE civnav::plot)
