@@ -216,6 +216,24 @@ TEST(BeaconSlam, BadInputIsCountedAndNeverReachesTheFilter) {
   EXPECT_THROW(BeaconSlam{bad}, std::invalid_argument);
 }
 
+TEST(BeaconSlam, SeededBeaconsFollowEachParticlesPose) {
+  BeaconSlamSettings s = Settings(50);
+  BeaconSlam slam(s);
+  slam.SetInitialPose(Pose2{1.0, 2.0, M_PI / 2}, 0);
+  for (int i = 0; i < 10; ++i) slam.Odometry(i + 1, 0.2, 0.0, 0.0);  // 2 m along +y
+  // Odometry frame = map frame at the start: the robot is near (1, 4).
+  slam.SeedBeacon(9, BeaconHypothesis{5.0, 4.0, 0.01, 0.0, 0.01, 0.0});
+  const auto map = slam.Map();
+  ASSERT_EQ(map.size(), 1u);
+  EXPECT_NE(map[0].state, BeaconState::kGathering);
+  EXPECT_NEAR(map[0].x, 5.0, 0.2);
+  EXPECT_NEAR(map[0].y, 4.0, 0.2);
+  EXPECT_GT(map[0].sxx, s.init_sigma_floor_m * s.init_sigma_floor_m);  // the floor is added
+  EXPECT_EQ(slam.counters().beacons_initialised, 1u);
+  EXPECT_THROW(slam.SeedBeacon(10, BeaconHypothesis{NAN, 0.0, 1.0, 0.0, 1.0, 0.0}),
+               std::invalid_argument);
+}
+
 TEST(BeaconSlam, HeavyTailsSurviveNonLineOfSight) {
   const auto beacons = FourBeacons();
   SimOptions o;
