@@ -2,4 +2,5 @@
 civnav_add_library(datasets
   SOURCES
     src/files.cpp
+    src/plaza.cpp
     src/restamp.cpp)
