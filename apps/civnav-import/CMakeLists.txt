@@ -1,1 +1,2 @@
-civnav_add_program(civnav-import SOURCES main.cpp importer.cpp spots.cpp DEPS civnav::runtime civnav::displacement)
+civnav_add_program(civnav-import SOURCES main.cpp importer.cpp spots.cpp beacons.cpp plaza.cpp
+  DEPS civnav::runtime civnav::displacement civnav::datasets)

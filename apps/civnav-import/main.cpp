@@ -24,6 +24,13 @@ const std::vector<Importer>& Importers() {
        "  CSV with header utime,module,screen,laser,u_m,v_m[,sigma_m] -> laser_spots_t\n"
        "  (default channel CIVNAV_SPOTS)\n",
        ImportSpots},
+      {"plaza",
+       "civnav-import plaza FOLDER --out URL|PATH [--initial-pose x,y,theta]\n"
+       "  CMU range-only data set (*_DR.txt, *_TD.txt, optional *_GT.txt, *_TL.txt) ->\n"
+       "  odometry_t on CIVNAV_ODOMETRY, beacon_ranges_t on CIVNAV_BEACON_RANGES, ground truth\n"
+       "  pose2d_t on GT_POSE and beacon_map_t on GT_BEACONS; odometry starts at the first\n"
+       "  ground-truth pose unless --initial-pose is given\n",
+       ImportPlaza},
   };
   return table;
 }

@@ -3,4 +3,5 @@ civnav_add_library(datasets
   SOURCES
     src/files.cpp
     src/plaza.cpp
+    src/pose2.cpp
     src/restamp.cpp)

@@ -19,3 +19,7 @@ civnav_add_program_test(programs_test SOURCES programs_test.cpp
 # The runtime rules seen from the programs (a ~10 s lcm-logplayer pacing run among them).
 civnav_add_program_test(runtime_rules_programs_test SOURCES runtime_rules_test.cpp
   DEPS civnav::lcmtypes)
+
+# The beacon importers and exporter (plaza, rawlog) on files the tests write and on real data.
+civnav_add_program_test(beacon_import_test SOURCES beacon_import_test.cpp
+  DEPS civnav::runtime civnav::lcmtypes)

@@ -84,5 +84,13 @@ TEST(Validate, NegativeUtimeIsValue) {
   EXPECT_EQ(RejectionKind(Validate(o)), "value");
 }
 
+TEST(Validate, OdometryPoseMustBeFinite) {
+  odometry_t o{};
+  o.utime = 5;
+  EXPECT_EQ(Validate(o), "");
+  o.theta_rad = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(RejectionKind(Validate(o)), "nan");
+}
+
 }  // namespace
 }  // namespace civnav::runtime

@@ -15,13 +15,6 @@ namespace civnav::datasets::plaza {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-double WrapAngle(double a) {
-  a = std::remainder(a, 2 * kPi);  // [-pi, pi]
-  return a <= -kPi ? a + 2 * kPi : a;
-}
-
 bool EndsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() &&
          s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -187,13 +180,6 @@ int64_t SecondsToUtime(double t_s) { return static_cast<int64_t>(std::llround(t_
 Pose StepIncrement(const OdometryStep& step) {
   const double half = 0.5 * step.dtheta_rad;
   return {step.distance_m * std::cos(half), step.distance_m * std::sin(half), step.dtheta_rad};
-}
-
-Pose Compose(const Pose& a, const Pose& d) {
-  const double c = std::cos(a.theta_rad);
-  const double s = std::sin(a.theta_rad);
-  return {a.x_m + c * d.x_m - s * d.y_m, a.y_m + s * d.x_m + c * d.y_m,
-          WrapAngle(a.theta_rad + d.theta_rad)};
 }
 
 std::vector<Pose> IntegrateOdometry(const Pose& start, const std::vector<OdometryStep>& steps) {

@@ -172,6 +172,9 @@ std::string Validate(const odometry_t& m) {
   c.Finite(m.dy_m, "dy_m");
   c.Finite(m.dtheta_rad, "dtheta_rad");
   c.Finite(m.covariance, "covariance");
+  c.Finite(m.x_m, "x_m");
+  c.Finite(m.y_m, "y_m");
+  c.Finite(m.theta_rad, "theta_rad");
   return c.reason();
 }
 

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "civnav/datasets/pose2.h"
+
 namespace civnav::datasets::plaza {
 
 /// One odometry increment: the robot moved `distance_m` while its heading changed by `dtheta_rad`.
@@ -31,11 +33,8 @@ struct Range {
 };
 
 /// A planar pose in the data set's (ground-truth) frame.
-struct Pose {
-  double x_m = 0;
-  double y_m = 0;
-  double theta_rad = 0;
-};
+using Pose = Pose2;
+using datasets::Compose;
 
 struct StampedPose {
   double t_s = 0;
@@ -91,9 +90,6 @@ int64_t SecondsToUtime(double t_s);
 /// the mid-step heading: (d cos(dtheta/2), d sin(dtheta/2), dtheta). Composing these increments
 /// gives x += d cos(theta + dtheta/2), y += d sin(theta + dtheta/2), theta += dtheta.
 Pose StepIncrement(const OdometryStep& step);
-
-/// `a` composed with the robot-frame increment `d` (SE(2)); the heading is wrapped to (-pi, pi].
-Pose Compose(const Pose& a, const Pose& d);
 
 /// The odometry path from `start`: element 0 is `start`, element k+1 the pose after step k.
 std::vector<Pose> IntegrateOdometry(const Pose& start, const std::vector<OdometryStep>& steps);

@@ -1,0 +1,36 @@
+// What the beacon importers (plaza, rawlog) share: the default channels beacon-slam reads and the
+// GT_* channels nothing but civnav-eval reads, and the messages they write.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <civnav/beacon_map_t.hpp>
+#include <civnav/beacon_ranges_t.hpp>
+#include <civnav/odometry_t.hpp>
+#include <civnav/pose2d_t.hpp>
+#include "civnav/datasets/pose2.h"
+
+namespace civnav::import {
+
+// Inputs of beacon-slam.
+inline const char* const kOdometryChannel = "CIVNAV_ODOMETRY";           // odometry_t
+inline const char* const kBeaconRangesChannel = "CIVNAV_BEACON_RANGES";  // beacon_ranges_t
+// Ground truth, for civnav-eval only (beacon-slam never reads GT_*).
+inline const char* const kTruthPoseChannel = "GT_POSE";        // pose2d_t, id -1: the robot
+inline const char* const kTruthBeaconsChannel = "GT_BEACONS";  // beacon_map_t, the survey
+
+using datasets::Pose2;
+
+/// Parses "x,y,theta" (metres, radians); throws StartupError naming `option`.
+Pose2 ParsePose2(const std::string& text, const std::string& option);
+
+/// An odometry message: increment (dx, dy, dtheta) in the robot frame at the step's start, and
+/// the odometry pose after it.
+odometry_t MakeOdometry(int64_t utime, const std::string& source, const Pose2& increment,
+                        const Pose2& pose_after);
+
+/// The robot's ground-truth pose (pose2d_t id -1, covariance zero: not given).
+pose2d_t MakeTruthPose(int64_t utime, const std::string& source, const Pose2& pose);
+
+}  // namespace civnav::import
