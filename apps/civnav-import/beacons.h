@@ -4,6 +4,8 @@
 
 #include <cstdint>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 #include <civnav/beacon_map_t.hpp>
 #include <civnav/beacon_ranges_t.hpp>
@@ -32,5 +34,29 @@ odometry_t MakeOdometry(int64_t utime, const std::string& source, const Pose2& i
 
 /// The robot's ground-truth pose (pose2d_t id -1, covariance zero: not given).
 pose2d_t MakeTruthPose(int64_t utime, const std::string& source, const Pose2& pose);
+
+template <class T, class = void>
+struct HasZ : std::false_type {};
+template <class T>
+struct HasZ<T, std::void_t<decltype(std::declval<T>().z_m)>> : std::true_type {};
+
+/// A beacon map (covariance zero: a survey) from any beacons with `id`, `x_m`, `y_m` and
+/// optionally `z_m`.
+template <class Beacons>
+beacon_map_t MakeTruthMap(int64_t utime, const std::string& source, const Beacons& beacons) {
+  beacon_map_t map{};
+  map.utime = utime;
+  map.source = source;
+  for (const auto& b : beacons) {
+    beacon_t bt{};
+    bt.id = b.id;
+    bt.x_m = b.x_m;
+    bt.y_m = b.y_m;
+    if constexpr (HasZ<decltype(b)>::value) bt.z_m = b.z_m;
+    map.beacons.push_back(bt);
+  }
+  map.n_beacons = static_cast<int32_t>(map.beacons.size());
+  return map;
+}
 
 }  // namespace civnav::import

@@ -79,5 +79,6 @@ const std::vector<Importer>& Importers();
 /// The formats (one file each).
 int ImportSpots(const std::vector<std::string>& args);
 int ImportPlaza(const std::vector<std::string>& args);
+int ImportRawlog(const std::vector<std::string>& args);
 
 }  // namespace civnav::import

@@ -31,6 +31,15 @@ const std::vector<Importer>& Importers() {
        "  pose2d_t on GT_POSE and beacon_map_t on GT_BEACONS; odometry starts at the first\n"
        "  ground-truth pose unless --initial-pose is given\n",
        ImportPlaza},
+      {"rawlog",
+       "civnav-import rawlog FILE --out URL|PATH [--ground-truth FILE] [--initial-pose x,y,theta]\n"
+       "  MRPT rawlog -> odometry_t on CIVNAV_ODOMETRY (CActionRobotMovement2D or\n"
+       "  CObservationOdometry), beacon_ranges_t on CIVNAV_BEACON_RANGES\n"
+       "  (CObservationBeaconRanges), range_profile_t on CIVNAV_RANGE_PROFILES\n"
+       "  (CObservation2DRangeScan: x = -r sin(a), z = r cos(a), beam index in column); the robot\n"
+       "  starts at (0,0,0); zero or repeated stamps are restamped; --ground-truth: MRPT's\n"
+       "  `id x y z` beacon file -> beacon_map_t on GT_BEACONS\n",
+       ImportRawlog},
   };
   return table;
 }

@@ -148,18 +148,7 @@ int RunPlaza(const std::string& folder, const std::string& out_target, const Pos
     restamped += clock.restamped();
   }
   if (!d.survey.empty()) {
-    beacon_map_t map{};
-    map.utime = start_utime;
-    map.source = source;
-    for (const auto& b : d.survey) {
-      beacon_t bt{};
-      bt.id = b.id;
-      bt.x_m = b.x_m;
-      bt.y_m = b.y_m;
-      map.beacons.push_back(bt);
-    }
-    map.n_beacons = static_cast<int32_t>(map.beacons.size());
-    ordered.Add(kTruthBeaconsChannel, map);
+    ordered.Add(kTruthBeaconsChannel, MakeTruthMap(start_utime, source, d.survey));
   }
   ordered.Flush(out);
   std::cout << "civnav-import plaza: " << d.name << ": odometry steps " << d.odometry.size()

@@ -21,5 +21,7 @@ civnav_add_program_test(runtime_rules_programs_test SOURCES runtime_rules_test.c
   DEPS civnav::lcmtypes)
 
 # The beacon importers and exporter (plaza, rawlog) on files the tests write and on real data.
+find_package(mrpt-obs REQUIRED)
+find_package(mrpt-io REQUIRED)
 civnav_add_program_test(beacon_import_test SOURCES beacon_import_test.cpp
-  DEPS civnav::runtime civnav::lcmtypes)
+  DEPS civnav::runtime civnav::lcmtypes mrpt::obs mrpt::io)

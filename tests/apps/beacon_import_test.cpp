@@ -13,6 +13,17 @@
 #include <civnav/odometry_t.hpp>
 #include <civnav/pose2d_t.hpp>
 
+#include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CObservation2DRangeScan.h>
+#include <mrpt/obs/CObservationBeaconRanges.h>
+#include <mrpt/obs/CObservationOdometry.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/poses/CPosePDFGaussian.h>
+#include <mrpt/serialization/CArchive.h>
+#include <civnav/range_profile_t.hpp>
+
 #include "apps_test_util.h"
 #include "civnav/runtime/validate.h"
 
@@ -198,6 +209,219 @@ TEST(ImportPlaza, RealPlaza1) {
   const auto map = Decode<beacon_map_t>(events, "GT_BEACONS");
   ASSERT_EQ(map.size(), 1u);
   EXPECT_EQ(map[0].n_beacons, 4);
+}
+
+// ---- rawlog ----
+
+mrpt::Clock::time_point Ticks(int64_t utime) {
+  return mrpt::Clock::time_point(mrpt::Clock::duration(utime * 10 + INT64_C(116444736000000000)));
+}
+
+mrpt::obs::CActionCollection Move(double dx, double dy, double dth, double var) {
+  mrpt::obs::CActionRobotMovement2D m;  // stamp left invalid (0), as in MRPT's RO-SLAM demo
+  // MRPT stores the pose-change PDF itself only for this method (for emOdometry it recomputes it
+  // from the raw reading and the motion model when read).
+  m.estimationMethod = mrpt::obs::CActionRobotMovement2D::emScan2DMatching;
+  mrpt::math::CMatrixDouble33 cov;
+  cov.setZero();
+  cov(0, 0) = cov(1, 1) = var;
+  cov(2, 2) = var / 10;
+  cov(0, 1) = cov(1, 0) = var / 100;
+  m.poseChange = mrpt::poses::CPosePDFGaussian::Create(mrpt::poses::CPose2D(dx, dy, dth), cov);
+  mrpt::obs::CActionCollection a;
+  a.insert(m);
+  return a;
+}
+
+mrpt::obs::CObservationBeaconRanges::Ptr Ranges(int64_t utime,
+                                                const std::vector<std::pair<int, float>>& r) {
+  auto o = mrpt::obs::CObservationBeaconRanges::Create();
+  o->timestamp = Ticks(utime);
+  o->stdError = 0.05f;
+  for (const auto& [id, range] : r) {
+    mrpt::obs::CObservationBeaconRanges::TMeasurement m;
+    m.beaconID = id;
+    m.sensedDistance = range;
+    o->sensedData.push_back(m);
+  }
+  return o;
+}
+
+// Action/sensory-frame pairs: a zero start, a move, and frames with ranges (one NaN, one
+// negative) and a 5-beam scan with one invalid beam; the second frame repeats the first's stamp.
+void WritePairsRawlog(const std::string& path) {
+  mrpt::io::CFileGZOutputStream f(path);
+  auto ar = mrpt::serialization::archiveFrom(f);
+  mrpt::obs::CSensoryFrame sf1;
+  sf1.insert(Ranges(1000000, {{3, 2.5f}, {7, 4.0f}}));
+  ar << Move(0, 0, 0, 1e-6) << sf1;
+  mrpt::obs::CSensoryFrame sf2;
+  sf2.insert(Ranges(1000000, {{3, 2.25f}, {7, std::nanf("")}, {9, -1.0f}}));
+  auto scan = mrpt::obs::CObservation2DRangeScan::Create();
+  scan->timestamp = Ticks(1200000);
+  scan->sensorLabel = "LASER";
+  scan->aperture = static_cast<float>(M_PI);
+  scan->rightToLeft = true;
+  scan->stdError = 0.02f;
+  scan->resizeScan(5);
+  for (size_t i = 0; i < 5; ++i) {
+    scan->setScanRange(i, 2.0f);
+    scan->setScanRangeValidity(i, i != 3);
+  }
+  sf2.insert(scan);
+  ar << Move(0.5, 0.1, 0.2, 4e-4) << sf2;
+}
+
+TEST(ImportRawlog, PairsBecomeOdometryRangesAndProfilesWithMonotonicStamps) {
+  Dir d("import_rawlog");
+  WritePairsRawlog(d / "t.rawlog");
+  WriteText(d / "gt.txt", "3 1.5 2.5 0.25 0 0\n7 -1 0 0 0 0\n");
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(IMPORT_EXE) + " rawlog " + (d / "t.rawlog") + " --out " +
+                       (d / "r.lcmlog") + " --ground-truth " + (d / "gt.txt"),
+                   &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("restamped 3 (zero stamps 2, not increasing 1)"), std::string::npos) << out;
+  EXPECT_NE(out.find("bad ranges 2"), std::string::npos) << out;
+  const auto events = ReadLog(d / "r.lcmlog");
+  for (size_t i = 1; i < events.size(); ++i) {
+    if (events[i].channel == "GT_BEACONS" || events[i - 1].channel == "GT_BEACONS") continue;
+    EXPECT_LT(events[i - 1].timestamp, events[i].timestamp) << "event " << i;  // all distinct
+  }
+  ASSERT_EQ(events.front().channel, "CIVNAV_ODOMETRY");
+
+  const auto odo = Decode<odometry_t>(events, "CIVNAV_ODOMETRY");
+  ASSERT_EQ(odo.size(), 2u);        // the rawlog's zero move is the start
+  EXPECT_EQ(odo[0].utime, 999999);  // before the first valid stamp
+  EXPECT_EQ(odo[0].x_m, 0.0);
+  EXPECT_EQ(odo[0].theta_rad, 0.0);
+  EXPECT_DOUBLE_EQ(odo[1].dx_m, 0.5);
+  EXPECT_DOUBLE_EQ(odo[1].dy_m, 0.1);
+  EXPECT_NEAR(odo[1].dtheta_rad, 0.2, 1e-12);
+  EXPECT_DOUBLE_EQ(odo[1].x_m, 0.5);
+  EXPECT_DOUBLE_EQ(odo[1].covariance[0][0], 4e-4);
+  EXPECT_DOUBLE_EQ(odo[1].covariance[0][1], 4e-6);
+  EXPECT_DOUBLE_EQ(odo[1].covariance[2][2], 4e-5);
+  EXPECT_EQ(odo[1].utime, 1000001);  // the action after the first frame
+
+  const auto ranges = Decode<beacon_ranges_t>(events, "CIVNAV_BEACON_RANGES");
+  ASSERT_EQ(ranges.size(), 2u);
+  EXPECT_EQ(ranges[0].utime, 1000000);
+  EXPECT_EQ(ranges[0].tag_id, -1);
+  ASSERT_EQ(ranges[0].n_ranges, 2);
+  EXPECT_EQ(ranges[0].ranges[1].beacon_id, 7);
+  EXPECT_DOUBLE_EQ(ranges[0].ranges[1].range_m, 4.0);
+  EXPECT_NEAR(ranges[0].ranges[1].sigma_m, 0.05, 1e-7);
+  EXPECT_EQ(ranges[1].utime, 1000002);  // repeated stamp, moved after the action
+  ASSERT_EQ(ranges[1].n_ranges, 1);     // NaN and negative skipped
+  EXPECT_EQ(ranges[1].ranges[0].beacon_id, 3);
+
+  const auto profiles = Decode<range_profile_t>(events, "CIVNAV_RANGE_PROFILES");
+  ASSERT_EQ(profiles.size(), 1u);
+  EXPECT_EQ(profiles[0].utime, 1200000);
+  ASSERT_EQ(profiles[0].n_points, 4);  // beam 3 invalid
+  // Beams from -90 to +90 degrees counter-clockwise: beam 0 looks right (+x_p), 2 forward, 4 left.
+  EXPECT_EQ(profiles[0].points[0].column, 0);
+  EXPECT_NEAR(profiles[0].points[0].x_m, 2.0, 1e-6);
+  EXPECT_NEAR(profiles[0].points[0].z_m, 0.0, 1e-6);
+  EXPECT_EQ(profiles[0].points[2].column, 2);
+  EXPECT_NEAR(profiles[0].points[2].z_m, 2.0, 1e-6);
+  EXPECT_EQ(profiles[0].points[3].column, 4);
+  EXPECT_NEAR(profiles[0].points[3].x_m, -2.0, 1e-6);
+  EXPECT_NEAR(profiles[0].points[3].resolution_m, 0.02, 1e-7);
+
+  const auto map = Decode<beacon_map_t>(events, "GT_BEACONS");
+  ASSERT_EQ(map.size(), 1u);
+  ASSERT_EQ(map[0].n_beacons, 2);
+  EXPECT_DOUBLE_EQ(map[0].beacons[0].z_m, 0.25);
+  EXPECT_EQ(map[0].utime, odo[0].utime);
+}
+
+TEST(ImportRawlog, ObservationOnlyOdometryPosesBecomeIncrements) {
+  Dir d("import_rawlog_obs");
+  {
+    mrpt::io::CFileGZOutputStream f(d / "o.rawlog");
+    auto ar = mrpt::serialization::archiveFrom(f);
+    const double poses[3][3] = {{1, 1, M_PI / 2}, {1, 2, M_PI / 2}, {1, 2, M_PI}};
+    for (int i = 0; i < 3; ++i) {
+      mrpt::obs::CObservationOdometry o;
+      o.timestamp = Ticks(5000000 + 100000 * i);
+      o.odometry = mrpt::poses::CPose2D(poses[i][0], poses[i][1], poses[i][2]);
+      ar << o;
+    }
+    ar << *Ranges(5300000, {{1, 3.0f}});
+  }
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(IMPORT_EXE) + " rawlog " + (d / "o.rawlog") + " --out " +
+                       (d / "o.lcmlog") + " --initial-pose 10,0,0",
+                   &out),
+            0)
+      << out;
+  const auto events = ReadLog(d / "o.lcmlog");
+  const auto odo = Decode<odometry_t>(events, "CIVNAV_ODOMETRY");
+  ASSERT_EQ(odo.size(), 4u);  // a start, then one per pose (the first a zero increment)
+  EXPECT_EQ(odo[0].utime, 4999999);
+  EXPECT_DOUBLE_EQ(odo[1].x_m, 10.0);
+  EXPECT_NEAR(odo[2].dx_m, 1.0, 1e-12);  // forward along the heading
+  EXPECT_NEAR(odo[2].dy_m, 0.0, 1e-12);
+  EXPECT_NEAR(odo[2].x_m, 11.0, 1e-12);  // from the initial pose, heading 0
+  EXPECT_NEAR(odo[3].dtheta_rad, M_PI / 2, 1e-12);
+  EXPECT_EQ(Decode<beacon_ranges_t>(events, "CIVNAV_BEACON_RANGES").size(), 1u);
+}
+
+TEST(ImportRawlog, MissingFilesExit2) {
+  Dir d("import_rawlog_missing");
+  std::string out;
+  EXPECT_EQ(RunCmd(std::string(IMPORT_EXE) + " rawlog " + (d / "no.rawlog") + " --out " +
+                       (d / "o.lcmlog"),
+                   &out),
+            2)
+      << out;
+  WritePairsRawlog(d / "t.rawlog");
+  EXPECT_EQ(RunCmd(std::string(IMPORT_EXE) + " rawlog " + (d / "t.rawlog") + " --out " +
+                       (d / "o.lcmlog") + " --ground-truth " + (d / "none.txt"),
+                   &out),
+            2)
+      << out;
+  WriteText(d / "junk.rawlog", "this is not a rawlog at all, just text");
+  EXPECT_EQ(RunCmd(std::string(IMPORT_EXE) + " rawlog " + (d / "junk.rawlog") + " --out " +
+                       (d / "o.lcmlog"),
+                   &out),
+            1)
+      << out;
+  EXPECT_NE(out.find("junk.rawlog"), std::string::npos) << out;
+}
+
+// MRPT's own range-only demo (package mrpt-common), by reference.
+TEST(ImportRawlog, MrptRoSlamDemo) {
+  const std::string log = "/usr/share/mrpt/datasets/RO-SLAM_demo.rawlog";
+  const std::string gt = "/usr/share/mrpt/datasets/RO-SLAM_demo_ground_truth.txt";
+  if (!apps_test::fs::exists(log) || !apps_test::fs::exists(gt)) {
+    GTEST_SKIP() << log << " or its ground truth not found (package mrpt-common)";
+  }
+  Dir d("import_roslam");
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(IMPORT_EXE) + " rawlog " + log + " --out " + (d / "r.lcmlog") +
+                       " --ground-truth " + gt,
+                   &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("restamped 99 (zero stamps 99"), std::string::npos) << out;
+  const auto events = ReadLog(d / "r.lcmlog");
+  ExpectTimeOrdered(events);
+  const auto odo = Decode<odometry_t>(events, "CIVNAV_ODOMETRY");
+  ASSERT_EQ(odo.size(), 99u);
+  EXPECT_EQ(odo[0].x_m, 0.0);
+  EXPECT_EQ(odo[0].y_m, 0.0);
+  EXPECT_EQ(odo[0].theta_rad, 0.0);
+  for (size_t i = 1; i < odo.size(); ++i) EXPECT_LT(odo[i - 1].utime, odo[i].utime);
+  const auto ranges = Decode<beacon_ranges_t>(events, "CIVNAV_BEACON_RANGES");
+  ASSERT_EQ(ranges.size(), 99u);
+  EXPECT_EQ(ranges[0].n_ranges, 15);
+  const auto map = Decode<beacon_map_t>(events, "GT_BEACONS");
+  ASSERT_EQ(map.size(), 1u);
+  EXPECT_EQ(map[0].n_beacons, 15);
 }
 
 }  // namespace

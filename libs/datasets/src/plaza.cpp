@@ -1,15 +1,12 @@
 #include "civnav/datasets/plaza.h"
 
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "civnav/datasets/files.h"
+#include "civnav/datasets/text_table.h"
 
 namespace civnav::datasets::plaza {
 
@@ -18,57 +15,6 @@ namespace {
 bool EndsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() &&
          s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-// Calls `on_fields(fields, line_number)` for every line that is neither blank nor a comment;
-// `on_fields` returns "" when the line was used, otherwise the reason it was skipped.
-template <class F>
-void ForEachLine(const std::string& path, std::vector<Issue>* issues, F on_fields) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open '" + path + "': " + std::strerror(errno));
-  std::string line;
-  int number = 0;
-  std::vector<std::string> fields;
-  while (std::getline(in, line)) {
-    ++number;
-    size_t first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
-    fields.clear();
-    std::istringstream ss(line);
-    std::string f;
-    while (ss >> f) fields.push_back(f);
-    const std::string why = on_fields(fields, number);
-    if (!why.empty() && issues) issues->push_back({path, number, why});
-  }
-  if (in.bad()) throw std::runtime_error("error reading '" + path + "'");
-}
-
-bool ToReal(const std::string& s, double* v) {
-  char* end = nullptr;
-  errno = 0;
-  *v = std::strtod(s.c_str(), &end);
-  return !s.empty() && errno == 0 && end == s.c_str() + s.size() && std::isfinite(*v);
-}
-
-// An integer written as a number (the files write ids as "5.0000000000000000e+000").
-bool ToId(const std::string& s, int* v) {
-  double d = 0;
-  if (!ToReal(s, &d) || d != std::floor(d) || std::fabs(d) > 2147483647.0) return false;
-  *v = static_cast<int>(d);
-  return true;
-}
-
-// Parses `n` reals; "" or the reason.
-std::string Reals(const std::vector<std::string>& f, size_t n, const char* what, double* out) {
-  if (f.size() != n) {
-    return "expected " + std::to_string(n) + " fields (" + what + "), got " +
-           std::to_string(f.size());
-  }
-  for (size_t i = 0; i < n; ++i) {
-    if (!ToReal(f[i], &out[i]))
-      return "field " + std::to_string(i + 1) + " '" + f[i] + "' is not a finite number";
-  }
-  return "";
 }
 
 // The one file of `files` ending in `suffix`; "" when none; throws when several.
@@ -88,13 +34,11 @@ std::string FindOne(const std::string& folder, const std::vector<std::string>& f
 
 }  // namespace
 
-std::string Issue::ToString() const { return file + ":" + std::to_string(line) + ": " + reason; }
-
 std::vector<OdometryStep> ReadOdometry(const std::string& path, std::vector<Issue>* issues) {
   std::vector<OdometryStep> out;
-  ForEachLine(path, issues, [&](const std::vector<std::string>& f, int) -> std::string {
+  ForEachTextRow(path, issues, [&](const std::vector<std::string>& f) -> std::string {
     double v[3];
-    std::string why = Reals(f, 3, "time distance heading_change", v);
+    std::string why = ParseRealFields(f, 3, "time distance heading_change", v);
     if (!why.empty()) return why;
     if (v[0] < 0) return "negative time";
     out.push_back({v[0], v[1], v[2]});
@@ -105,15 +49,15 @@ std::vector<OdometryStep> ReadOdometry(const std::string& path, std::vector<Issu
 
 std::vector<Range> ReadRanges(const std::string& path, std::vector<Issue>* issues) {
   std::vector<Range> out;
-  ForEachLine(path, issues, [&](const std::vector<std::string>& f, int) -> std::string {
+  ForEachTextRow(path, issues, [&](const std::vector<std::string>& f) -> std::string {
     double v[4];
-    std::string why = Reals(f, 4, "time sender_id beacon_id range", v);
+    std::string why = ParseRealFields(f, 4, "time sender_id beacon_id range", v);
     if (!why.empty()) return why;
     Range r;
     r.t_s = v[0];
     r.range_m = v[3];
-    if (!ToId(f[1], &r.sender_id)) return "sender_id '" + f[1] + "' is not an integer";
-    if (!ToId(f[2], &r.beacon_id)) return "beacon_id '" + f[2] + "' is not an integer";
+    if (!ParseIntegral(f[1], &r.sender_id)) return "sender_id '" + f[1] + "' is not an integer";
+    if (!ParseIntegral(f[2], &r.beacon_id)) return "beacon_id '" + f[2] + "' is not an integer";
     if (r.t_s < 0) return "negative time";
     if (r.range_m < 0) return "negative range";
     out.push_back(r);
@@ -124,9 +68,9 @@ std::vector<Range> ReadRanges(const std::string& path, std::vector<Issue>* issue
 
 std::vector<StampedPose> ReadGroundTruth(const std::string& path, std::vector<Issue>* issues) {
   std::vector<StampedPose> out;
-  ForEachLine(path, issues, [&](const std::vector<std::string>& f, int) -> std::string {
+  ForEachTextRow(path, issues, [&](const std::vector<std::string>& f) -> std::string {
     double v[4];
-    std::string why = Reals(f, 4, "time x y heading", v);
+    std::string why = ParseRealFields(f, 4, "time x y heading", v);
     if (!why.empty()) return why;
     if (v[0] < 0) return "negative time";
     out.push_back({v[0], {v[1], v[2], v[3]}});
@@ -137,12 +81,12 @@ std::vector<StampedPose> ReadGroundTruth(const std::string& path, std::vector<Is
 
 std::vector<SurveyedBeacon> ReadSurvey(const std::string& path, std::vector<Issue>* issues) {
   std::vector<SurveyedBeacon> out;
-  ForEachLine(path, issues, [&](const std::vector<std::string>& f, int) -> std::string {
+  ForEachTextRow(path, issues, [&](const std::vector<std::string>& f) -> std::string {
     double v[3];
-    std::string why = Reals(f, 3, "beacon_id x y", v);
+    std::string why = ParseRealFields(f, 3, "beacon_id x y", v);
     if (!why.empty()) return why;
     SurveyedBeacon b;
-    if (!ToId(f[0], &b.id)) return "beacon_id '" + f[0] + "' is not an integer";
+    if (!ParseIntegral(f[0], &b.id)) return "beacon_id '" + f[0] + "' is not an integer";
     for (const auto& other : out) {
       if (other.id == b.id) return "beacon " + std::to_string(b.id) + " surveyed twice";
     }

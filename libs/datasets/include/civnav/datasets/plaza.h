@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "civnav/datasets/pose2.h"
+#include "civnav/datasets/text_table.h"
 
 namespace civnav::datasets::plaza {
 
@@ -48,15 +49,7 @@ struct SurveyedBeacon {
   double y_m = 0;
 };
 
-/// A line that was skipped, with why.
-struct Issue {
-  std::string file;
-  int line = 0;
-  std::string reason;
-
-  /// "FILE:LINE: REASON".
-  std::string ToString() const;
-};
+using datasets::Issue;
 
 struct Dataset {
   std::string name;    ///< the files' common prefix, e.g. "Plaza1"
