@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -12,6 +13,7 @@
 #include <civnav/odometry_t.hpp>
 #include <civnav/pose2d_t.hpp>
 #include "civnav/datasets/pose2.h"
+#include "civnav/sim/odometry_degrade.h"
 
 namespace civnav::import {
 
@@ -31,6 +33,31 @@ Pose2 ParsePose2(const std::string& text, const std::string& option);
 /// the odometry pose after it.
 odometry_t MakeOdometry(int64_t utime, const std::string& source, const Pose2& increment,
                         const Pose2& pose_after);
+
+/// The odometry messages of an importer: the poses composed from the start pose, and, with
+/// `--degrade-odometry SEED`, each increment degraded first by civnav::sim::OdometryDegrader (the
+/// one degradation model, docs/beacons.md), so that every importer degrades the same way.
+class OdometryStream {
+ public:
+  OdometryStream(std::string source, const Pose2& start,
+                 std::optional<sim::OdometryDegradeOptions> degrade);
+
+  /// The zero increment at the start pose.
+  odometry_t Start(int64_t utime);
+  /// The next increment (covariance zero: the caller fills it when it has one).
+  odometry_t Step(int64_t utime, const Pose2& increment);
+
+ private:
+  std::string source_;
+  Pose2 pose_;
+  std::optional<sim::OdometryDegrader> degrader_;
+  bool have_last_ = false;
+  int64_t last_utime_ = 0;
+};
+
+/// The value of `--degrade-odometry SEED` (a non-negative integer) as options; throws
+/// StartupError naming the option.
+sim::OdometryDegradeOptions ParseDegradeSeed(const std::string& text);
 
 /// The robot's ground-truth pose (pose2d_t id -1, covariance zero: not given).
 pose2d_t MakeTruthPose(int64_t utime, const std::string& source, const Pose2& pose);

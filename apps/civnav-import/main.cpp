@@ -26,13 +26,16 @@ const std::vector<Importer>& Importers() {
        ImportSpots},
       {"plaza",
        "civnav-import plaza FOLDER --out URL|PATH [--initial-pose x,y,theta]\n"
+       "                    [--degrade-odometry SEED]\n"
        "  CMU range-only data set (*_DR.txt, *_TD.txt, optional *_GT.txt, *_TL.txt) ->\n"
        "  odometry_t on CIVNAV_ODOMETRY, beacon_ranges_t on CIVNAV_BEACON_RANGES, ground truth\n"
        "  pose2d_t on GT_POSE and beacon_map_t on GT_BEACONS; odometry starts at the first\n"
-       "  ground-truth pose unless --initial-pose is given\n",
+       "  ground-truth pose unless --initial-pose is given; --degrade-odometry SEED degrades the\n"
+       "  odometry (noise and a drifting heading bias, docs/beacons.md)\n",
        ImportPlaza},
       {"rawlog",
        "civnav-import rawlog FILE --out URL|PATH [--ground-truth FILE] [--initial-pose x,y,theta]\n"
+       "                     [--degrade-odometry SEED]\n"
        "  MRPT rawlog -> odometry_t on CIVNAV_ODOMETRY (CActionRobotMovement2D or\n"
        "  CObservationOdometry), beacon_ranges_t on CIVNAV_BEACON_RANGES\n"
        "  (CObservationBeaconRanges), range_profile_t on CIVNAV_RANGE_PROFILES\n"

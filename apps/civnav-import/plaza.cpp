@@ -1,7 +1,7 @@
 // civnav-import plaza: a CMU range-only data set folder (Plaza 1, ...) -> odometry_t,
 // beacon_ranges_t, and the ground truth on GT_* channels.
 //
-//   civnav-import plaza FOLDER --out URL|PATH [--initial-pose x,y,theta]
+//   civnav-import plaza FOLDER --out URL|PATH [--initial-pose x,y,theta] [--degrade-odometry SEED]
 //
 // The reader is civnav/datasets/plaza.h. Messages (utime = round(t * 1e6) on the data set's clock,
 // no offset), written in time order:
@@ -17,6 +17,8 @@
 //                         and counted.
 //   GT_POSE               pose2d_t id -1: every *_GT.txt line.
 //   GT_BEACONS            beacon_map_t: the *_TL.txt survey (z 0), once, at the start utime.
+// --degrade-odometry SEED degrades the odometry (only it) by the seeded model of
+// civnav/sim/odometry_degrade.h (docs/beacons.md).
 // A line that does not parse is reported as FILE:LINE and skipped. Lines out of time order (Plaza
 // 1's *_TD.txt has two blocks of ranges, 217 lines, filed after later ones) are put in time order
 // and counted: their own stamps are kept. A stamp that repeats within a channel after that is
@@ -52,7 +54,8 @@ int64_t SortByTime(std::vector<T>* records) {
   return late;
 }
 
-int RunPlaza(const std::string& folder, const std::string& out_target, const Pose2* initial_pose) {
+int RunPlaza(const std::string& folder, const std::string& out_target, const Pose2* initial_pose,
+             const std::optional<sim::OdometryDegradeOptions>& degrade) {
   plaza::Dataset d;
   try {
     d = plaza::ReadFolder(folder);
@@ -83,13 +86,11 @@ int RunPlaza(const std::string& folder, const std::string& out_target, const Pos
   int64_t restamped = 0;
   {
     MonotonicRestamper clock;
-    Pose2 pose = start;
-    ordered.Add(kOdometryChannel, MakeOdometry(clock.Next(start_utime), source, {}, pose));
+    OdometryStream odometry(source, start, degrade);
+    ordered.Add(kOdometryChannel, odometry.Start(clock.Next(start_utime)));
     for (const auto& step : d.odometry) {
-      const Pose2 inc = plaza::StepIncrement(step);
-      pose = datasets::Compose(pose, inc);
-      ordered.Add(kOdometryChannel,
-                  MakeOdometry(clock.Next(plaza::SecondsToUtime(step.t_s)), source, inc, pose));
+      ordered.Add(kOdometryChannel, odometry.Step(clock.Next(plaza::SecondsToUtime(step.t_s)),
+                                                  plaza::StepIncrement(step)));
     }
     restamped += clock.restamped();
   }
@@ -164,13 +165,15 @@ int RunPlaza(const std::string& folder, const std::string& out_target, const Pos
 }  // namespace
 
 int ImportPlaza(const std::vector<std::string>& args) {
-  const Args a = ParseArgs(args, {"--out", "--initial-pose"});
+  const Args a = ParseArgs(args, {"--out", "--initial-pose", "--degrade-odometry"});
   if (a.positional.size() != 1) throw StartupError("plaza takes one FOLDER");
   if (!a.Has("--out")) throw StartupError("--out is required");
   Pose2 initial{};
   const bool have_initial = a.Has("--initial-pose");
   if (have_initial) initial = ParsePose2(a.Get("--initial-pose", ""), "--initial-pose");
-  return RunPlaza(a.positional[0], a.Get("--out", ""), have_initial ? &initial : nullptr);
+  std::optional<sim::OdometryDegradeOptions> degrade;
+  if (a.Has("--degrade-odometry")) degrade = ParseDegradeSeed(a.Get("--degrade-odometry", ""));
+  return RunPlaza(a.positional[0], a.Get("--out", ""), have_initial ? &initial : nullptr, degrade);
 }
 
 }  // namespace civnav::import

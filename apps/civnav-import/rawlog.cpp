@@ -2,6 +2,7 @@
 // rawlog importer; its reader is civnav/datasets/rawlog.h).
 //
 //   civnav-import rawlog FILE --out URL|PATH [--ground-truth FILE] [--initial-pose x,y,theta]
+//                        [--degrade-odometry SEED]
 //
 //   CIVNAV_ODOMETRY        odometry_t: the CActionRobotMovement2D increments (mean and covariance
 //                          of MRPT's pose change), or, in a rawlog without them, the increments
@@ -20,6 +21,7 @@
 //                          Profiles stay in the sensor's frame.
 //   GT_BEACONS             beacon_map_t from --ground-truth (MRPT's `id x y z ...` file), once, at
 //                          the start.
+// --degrade-odometry SEED: as for plaza (the covariance of a degraded increment is left zero).
 // Stamps: MRPT's invalid stamp (0: the RO-SLAM demo's actions) takes the stamp of the record before
 // it (the first valid stamp for leading ones), and every stamp that does not increase over the
 // previous record's is moved 1 us after it (clamped, over all channels, in file order), so each
@@ -48,7 +50,7 @@ inline const char* const kRangeProfilesChannel = "CIVNAV_RANGE_PROFILES";
 bool IsZero(const Pose2& p) { return p.x_m == 0 && p.y_m == 0 && p.theta_rad == 0; }
 
 int RunRawlog(const std::string& path, const std::string& out_target, const std::string& truth_path,
-              const Pose2& start) {
+              const Pose2& start, const std::optional<sim::OdometryDegradeOptions>& degrade) {
   rawlog::Contents c = rawlog::Read(path);
   std::vector<datasets::Issue> issues;
   std::vector<rawlog::TruthBeacon> truth;
@@ -98,14 +100,14 @@ int RunRawlog(const std::string& path, const std::string& out_target, const std:
   Output out(out_target);
   OrderedOutput ordered;
   const std::string source = "civnav-import:rawlog:" + path.substr(path.find_last_of('/') + 1);
-  Pose2 pose = start;
+  OdometryStream odometry(source, start, degrade);
   const bool rawlog_has_start = !c.records.empty() &&
                                 c.records.front().kind == Kind::kOdometryIncrement &&
                                 IsZero(c.records.front().pose);
   const int64_t start_utime =
       c.records.empty() ? 0 : (rawlog_has_start ? utimes.front() : utimes.front() - 1);
   if (!rawlog_has_start) {
-    ordered.Add(kOdometryChannel, MakeOdometry(start_utime, source, {}, pose));
+    ordered.Add(kOdometryChannel, odometry.Start(start_utime));
   }
   bool have_last_odometry_pose = false;
   Pose2 last_odometry_pose;
@@ -126,9 +128,8 @@ int RunRawlog(const std::string& path, const std::string& out_target, const std:
           have_last_odometry_pose = true;
           last_odometry_pose = r.pose;
         }
-        pose = datasets::Compose(pose, inc);
-        odometry_t m = MakeOdometry(utime, source, inc, pose);
-        if (r.kind == Kind::kOdometryIncrement) {
+        odometry_t m = odometry.Step(utime, inc);
+        if (r.kind == Kind::kOdometryIncrement && !degrade) {
           for (int a = 0; a < 3; ++a) {
             for (int b = 0; b < 3; ++b) m.covariance[a][b] = r.covariance[3 * a + b];
           }
@@ -209,7 +210,8 @@ int RunRawlog(const std::string& path, const std::string& out_target, const std:
 }  // namespace
 
 int ImportRawlog(const std::vector<std::string>& args) {
-  const Args a = ParseArgs(args, {"--out", "--ground-truth", "--initial-pose"});
+  const Args a =
+      ParseArgs(args, {"--out", "--ground-truth", "--initial-pose", "--degrade-odometry"});
   if (a.positional.size() != 1) throw StartupError("rawlog takes one FILE");
   if (!a.Has("--out")) throw StartupError("--out is required");
   const std::string& file = a.positional[0];
@@ -223,7 +225,9 @@ int ImportRawlog(const std::vector<std::string>& args) {
   Pose2 start{};
   if (a.Has("--initial-pose")) start = ParsePose2(a.Get("--initial-pose", ""), "--initial-pose");
   { const Output probe(a.Get("--out", "")); }
-  return RunRawlog(file, a.Get("--out", ""), truth, start);
+  std::optional<sim::OdometryDegradeOptions> degrade;
+  if (a.Has("--degrade-odometry")) degrade = ParseDegradeSeed(a.Get("--degrade-odometry", ""));
+  return RunRawlog(file, a.Get("--out", ""), truth, start, degrade);
 }
 
 }  // namespace civnav::import

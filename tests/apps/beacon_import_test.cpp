@@ -2,7 +2,9 @@
 // the real data by reference, skipping with a reason when absent).
 #include <lcm/lcm-cpp.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <string>
 #include <vector>
@@ -209,6 +211,69 @@ TEST(ImportPlaza, RealPlaza1) {
   const auto map = Decode<beacon_map_t>(events, "GT_BEACONS");
   ASSERT_EQ(map.size(), 1u);
   EXPECT_EQ(map[0].n_beacons, 4);
+}
+
+// Degrading changes the odometry only, the same way for the same seed.
+TEST(ImportPlaza, DegradeOdometryIsSeededAndChangesOnlyOdometry) {
+  Dir d("import_plaza_degrade");
+  WritePlazaFolder(d);
+  const std::string base = std::string(IMPORT_EXE) + " plaza " + (d / "site") + " --out ";
+  std::string out;
+  ASSERT_EQ(RunCmd(base + (d / "plain.lcmlog"), &out), 0) << out;
+  ASSERT_EQ(RunCmd(base + (d / "a.lcmlog") + " --degrade-odometry 3", &out), 0) << out;
+  ASSERT_EQ(RunCmd(base + (d / "b.lcmlog") + " --degrade-odometry 3", &out), 0) << out;
+  ASSERT_EQ(RunCmd(base + (d / "c.lcmlog") + " --degrade-odometry 4", &out), 0) << out;
+  EXPECT_EQ(apps_test::ReadText(d / "a.lcmlog"), apps_test::ReadText(d / "b.lcmlog"));
+  const auto plain = ReadLog(d / "plain.lcmlog");
+  const auto a = ReadLog(d / "a.lcmlog");
+  const auto c = ReadLog(d / "c.lcmlog");
+  ASSERT_EQ(plain.size(), a.size());
+  for (size_t i = 0; i < plain.size(); ++i) {
+    EXPECT_EQ(plain[i].channel, a[i].channel);
+    EXPECT_EQ(plain[i].timestamp, a[i].timestamp);
+    if (plain[i].channel != "CIVNAV_ODOMETRY") EXPECT_EQ(plain[i].data, a[i].data) << i;
+  }
+  const auto po = Decode<odometry_t>(plain, "CIVNAV_ODOMETRY");
+  const auto ao = Decode<odometry_t>(a, "CIVNAV_ODOMETRY");
+  const auto co = Decode<odometry_t>(c, "CIVNAV_ODOMETRY");
+  ASSERT_EQ(po.size(), ao.size());
+  EXPECT_EQ(ao[0].x_m, po[0].x_m);  // the same start
+  for (size_t i = 1; i < po.size(); ++i) {
+    EXPECT_NE(ao[i].dtheta_rad, po[i].dtheta_rad) << i;
+    EXPECT_NE(ao[i].dtheta_rad, co[i].dtheta_rad) << i;
+    // The pose stays the composition of the (degraded) increments.
+    const double c0 = std::cos(ao[i - 1].theta_rad), s0 = std::sin(ao[i - 1].theta_rad);
+    EXPECT_NEAR(ao[i].x_m, ao[i - 1].x_m + c0 * ao[i].dx_m - s0 * ao[i].dy_m, 1e-12);
+  }
+  EXPECT_EQ(RunCmd(base + (d / "x.lcmlog") + " --degrade-odometry -1", &out), 2) << out;
+}
+
+// On Plaza 1 the model drifts the odometry by about 30 m (docs/beacons.md).
+TEST(ImportPlaza, RealPlaza1DegradedDriftsAboutThirtyMetres) {
+  const std::string folder = std::string(CIVNAV_DATA_DIR) + "/plaza1";
+  if (!apps_test::fs::exists(folder + "/Plaza1_DR.txt")) {
+    GTEST_SKIP() << "Plaza 1 not found at " << folder << " (the shared data folder is absent)";
+  }
+  Dir d("import_plaza1_degrade");
+  std::string out;
+  const std::string base = std::string(IMPORT_EXE) + " plaza " + folder + " --out ";
+  ASSERT_EQ(RunCmd(base + (d / "p.lcmlog"), &out), 0) << out;
+  const auto plain = Decode<odometry_t>(ReadLog(d / "p.lcmlog"), "CIVNAV_ODOMETRY");
+  for (int seed = 1; seed <= 3; ++seed) {
+    ASSERT_EQ(RunCmd(base + (d / "g.lcmlog") + " --degrade-odometry " + std::to_string(seed), &out),
+              0)
+        << out;
+    const auto deg = Decode<odometry_t>(ReadLog(d / "g.lcmlog"), "CIVNAV_ODOMETRY");
+    ASSERT_EQ(deg.size(), plain.size());
+    double worst = 0;
+    for (size_t i = 0; i < deg.size(); ++i) {
+      worst = std::max(worst, std::hypot(deg[i].x_m - plain[i].x_m, deg[i].y_m - plain[i].y_m));
+    }
+    std::printf("Plaza 1, --degrade-odometry %d: worst drift from the recorded odometry %.1f m\n",
+                seed, worst);
+    EXPECT_GT(worst, 15.0) << seed;
+    EXPECT_LT(worst, 60.0) << seed;
+  }
 }
 
 // ---- rawlog ----
