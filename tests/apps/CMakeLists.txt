@@ -25,3 +25,5 @@ find_package(mrpt-obs REQUIRED)
 find_package(mrpt-io REQUIRED)
 civnav_add_program_test(beacon_import_test SOURCES beacon_import_test.cpp
   DEPS civnav::runtime civnav::lcmtypes mrpt::obs mrpt::io)
+target_compile_definitions(beacon_import_test PRIVATE EXPORT_EXE="$<TARGET_FILE:civnav-export>")
+add_dependencies(beacon_import_test civnav-export)

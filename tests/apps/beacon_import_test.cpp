@@ -489,5 +489,118 @@ TEST(ImportRawlog, MrptRoSlamDemo) {
   EXPECT_EQ(map[0].n_beacons, 15);
 }
 
+// ---- civnav-export rawlog: import -> export -> import gives the same messages ----
+
+void ExpectSameOdometry(const std::vector<odometry_t>& a, const std::vector<odometry_t>& b,
+                        bool covariance) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].utime, b[i].utime) << i;
+    EXPECT_NEAR(a[i].dx_m, b[i].dx_m, 1e-12) << i;
+    EXPECT_NEAR(a[i].dy_m, b[i].dy_m, 1e-12) << i;
+    EXPECT_NEAR(a[i].dtheta_rad, b[i].dtheta_rad, 1e-12) << i;
+    EXPECT_NEAR(a[i].x_m, b[i].x_m, 1e-9) << i;
+    EXPECT_NEAR(a[i].y_m, b[i].y_m, 1e-9) << i;
+    EXPECT_NEAR(a[i].theta_rad, b[i].theta_rad, 1e-9) << i;
+    if (!covariance) continue;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_DOUBLE_EQ(a[i].covariance[r][c], b[i].covariance[r][c]) << i;
+      }
+    }
+  }
+}
+
+void ExpectSameRanges(const std::vector<beacon_ranges_t>& a, const std::vector<beacon_ranges_t>& b,
+                      double tolerance) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].utime, b[i].utime) << i;
+    EXPECT_EQ(a[i].tag_id, b[i].tag_id) << i;
+    ASSERT_EQ(a[i].n_ranges, b[i].n_ranges) << i;
+    for (int k = 0; k < a[i].n_ranges; ++k) {
+      EXPECT_EQ(a[i].ranges[k].beacon_id, b[i].ranges[k].beacon_id) << i;
+      EXPECT_NEAR(a[i].ranges[k].range_m, b[i].ranges[k].range_m, tolerance) << i;
+      EXPECT_NEAR(a[i].ranges[k].sigma_m, b[i].ranges[k].sigma_m, 1e-7) << i;
+    }
+  }
+}
+
+TEST(ExportRawlog, RawlogRoundTripGivesTheSameMessages) {
+  Dir d("export_rawlog");
+  WritePairsRawlog(d / "t.rawlog");
+  std::string out;
+  ASSERT_EQ(
+      RunCmd(std::string(IMPORT_EXE) + " rawlog " + (d / "t.rawlog") + " --out " + (d / "a.lcmlog"),
+             &out),
+      0)
+      << out;
+  ASSERT_EQ(
+      RunCmd(std::string(EXPORT_EXE) + " rawlog " + (d / "a.lcmlog") + " --out " + (d / "e.rawlog"),
+             &out),
+      0)
+      << out;
+  EXPECT_NE(out.find("odometry 2, beacon ranges 2"), std::string::npos) << out;
+  ASSERT_EQ(
+      RunCmd(std::string(IMPORT_EXE) + " rawlog " + (d / "e.rawlog") + " --out " + (d / "b.lcmlog"),
+             &out),
+      0)
+      << out;
+  EXPECT_NE(out.find("restamped 0 "), std::string::npos) << out;
+  const auto a = ReadLog(d / "a.lcmlog");
+  const auto b = ReadLog(d / "b.lcmlog");
+  ExpectSameOdometry(Decode<odometry_t>(a, "CIVNAV_ODOMETRY"),
+                     Decode<odometry_t>(b, "CIVNAV_ODOMETRY"), true);
+  ExpectSameRanges(Decode<beacon_ranges_t>(a, "CIVNAV_BEACON_RANGES"),
+                   Decode<beacon_ranges_t>(b, "CIVNAV_BEACON_RANGES"), 0.0);
+  // Scans are not exported.
+  EXPECT_TRUE(Decode<range_profile_t>(b, "CIVNAV_RANGE_PROFILES").empty());
+}
+
+// Plaza's odometry has no covariance: exported as a raw reading with MRPT's motion model, it
+// comes back with that model's covariance; everything else is the same (ranges to float
+// precision, the rawlog's type), starting from the same pose.
+TEST(ExportRawlog, PlazaRoundTripKeepsIncrementsPosesStampsAndRanges) {
+  Dir d("export_plaza");
+  WritePlazaFolder(d);
+  std::string out;
+  ASSERT_EQ(
+      RunCmd(std::string(IMPORT_EXE) + " plaza " + (d / "site") + " --out " + (d / "a.lcmlog"),
+             &out),
+      0)
+      << out;
+  ASSERT_EQ(
+      RunCmd(std::string(EXPORT_EXE) + " rawlog " + (d / "a.lcmlog") + " --out " + (d / "e.rawlog"),
+             &out),
+      0)
+      << out;
+  EXPECT_NE(out.find("other channels left out 3"), std::string::npos) << out;  // GT_*
+  ASSERT_EQ(RunCmd(std::string(IMPORT_EXE) + " rawlog " + (d / "e.rawlog") + " --out " +
+                       (d / "b.lcmlog") + " --initial-pose 1,2,0.5",
+                   &out),
+            0)
+      << out;
+  const auto a = ReadLog(d / "a.lcmlog");
+  const auto b = ReadLog(d / "b.lcmlog");
+  const auto bo = Decode<odometry_t>(b, "CIVNAV_ODOMETRY");
+  ExpectSameOdometry(Decode<odometry_t>(a, "CIVNAV_ODOMETRY"), bo, false);
+  ASSERT_GT(bo.size(), 1u);
+  EXPECT_GT(bo[1].covariance[0][0], 0.0);  // MRPT's motion model
+  ExpectSameRanges(Decode<beacon_ranges_t>(a, "CIVNAV_BEACON_RANGES"),
+                   Decode<beacon_ranges_t>(b, "CIVNAV_BEACON_RANGES"), 1e-5);
+}
+
+TEST(ExportRawlog, UsageErrorsExit2) {
+  Dir d("export_usage");
+  std::string out;
+  EXPECT_EQ(RunCmd(std::string(EXPORT_EXE) + " rawlog " + (d / "none.lcmlog") + " --out " +
+                       (d / "x.rawlog"),
+                   &out),
+            2)
+      << out;
+  EXPECT_EQ(RunCmd(std::string(EXPORT_EXE) + " tarball x --out y", &out), 2) << out;
+  EXPECT_EQ(RunCmd(std::string(EXPORT_EXE) + " rawlog x --bogus y", &out), 2) << out;
+}
+
 }  // namespace
 }  // namespace civnav

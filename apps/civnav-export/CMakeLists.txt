@@ -1,0 +1,1 @@
+civnav_add_program(civnav-export SOURCES main.cpp DEPS civnav::runtime civnav::datasets)
