@@ -3,6 +3,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -282,20 +283,30 @@ mrpt::Clock::time_point Ticks(int64_t utime) {
   return mrpt::Clock::time_point(mrpt::Clock::duration(utime * 10 + INT64_C(116444736000000000)));
 }
 
-mrpt::obs::CActionCollection Move(double dx, double dy, double dth, double var) {
-  mrpt::obs::CActionRobotMovement2D m;  // stamp left invalid (0), as in MRPT's RO-SLAM demo
-  // MRPT stores the pose-change PDF itself only for this method (for emOdometry it recomputes it
-  // from the raw reading and the motion model when read).
-  m.estimationMethod = mrpt::obs::CActionRobotMovement2D::emScan2DMatching;
-  mrpt::math::CMatrixDouble33 cov;
-  cov.setZero();
-  cov(0, 0) = cov(1, 1) = var;
-  cov(2, 2) = var / 10;
-  cov(0, 1) = cov(1, 0) = var / 100;
-  m.poseChange = mrpt::poses::CPosePDFGaussian::Create(mrpt::poses::CPose2D(dx, dy, dth), cov);
+// An odometry action as MRPT's RO-SLAM demo has them: a raw reading with the Gaussian motion
+// model (a1..a4 = 0, per-action minimum deviations), stamp left invalid (0).
+mrpt::obs::CActionCollection Move(double dx, double dy, double dth, double std_xy) {
+  mrpt::obs::CActionRobotMovement2D m;
+  mrpt::obs::CActionRobotMovement2D::TMotionModelOptions o;
+  o.modelSelection = mrpt::obs::CActionRobotMovement2D::mmGaussian;
+  o.gaussianModel.a1 = o.gaussianModel.a2 = o.gaussianModel.a3 = o.gaussianModel.a4 = 0;
+  o.gaussianModel.minStdXY = static_cast<float>(std_xy);
+  o.gaussianModel.minStdPHI = static_cast<float>(std_xy / 4);
+  m.computeFromOdometry(mrpt::poses::CPose2D(dx, dy, dth), o);
   mrpt::obs::CActionCollection a;
   a.insert(m);
   return a;
+}
+
+// The covariance MRPT gives that action (row-major).
+std::array<double, 9> MoveCovariance(double dx, double dy, double dth, double std_xy) {
+  const auto a = Move(dx, dy, dth, std_xy);
+  const auto cov = a.getBestMovementEstimation()->poseChange->getCovariance();
+  std::array<double, 9> out{};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) out[3 * i + j] = cov(i, j);
+  }
+  return out;
 }
 
 mrpt::obs::CObservationBeaconRanges::Ptr Ranges(int64_t utime,
@@ -319,7 +330,7 @@ void WritePairsRawlog(const std::string& path) {
   auto ar = mrpt::serialization::archiveFrom(f);
   mrpt::obs::CSensoryFrame sf1;
   sf1.insert(Ranges(1000000, {{3, 2.5f}, {7, 4.0f}}));
-  ar << Move(0, 0, 0, 1e-6) << sf1;
+  ar << Move(0, 0, 0, 0.001) << sf1;
   mrpt::obs::CSensoryFrame sf2;
   sf2.insert(Ranges(1000000, {{3, 2.25f}, {7, std::nanf("")}, {9, -1.0f}}));
   auto scan = mrpt::obs::CObservation2DRangeScan::Create();
@@ -334,7 +345,7 @@ void WritePairsRawlog(const std::string& path) {
     scan->setScanRangeValidity(i, i != 3);
   }
   sf2.insert(scan);
-  ar << Move(0.5, 0.1, 0.2, 4e-4) << sf2;
+  ar << Move(0.5, 0.1, 0.2, 0.02) << sf2;
 }
 
 TEST(ImportRawlog, PairsBecomeOdometryRangesAndProfilesWithMonotonicStamps) {
@@ -365,9 +376,11 @@ TEST(ImportRawlog, PairsBecomeOdometryRangesAndProfilesWithMonotonicStamps) {
   EXPECT_DOUBLE_EQ(odo[1].dy_m, 0.1);
   EXPECT_NEAR(odo[1].dtheta_rad, 0.2, 1e-12);
   EXPECT_DOUBLE_EQ(odo[1].x_m, 0.5);
-  EXPECT_DOUBLE_EQ(odo[1].covariance[0][0], 4e-4);
-  EXPECT_DOUBLE_EQ(odo[1].covariance[0][1], 4e-6);
-  EXPECT_DOUBLE_EQ(odo[1].covariance[2][2], 4e-5);
+  const std::array<double, 9> cov = MoveCovariance(0.5, 0.1, 0.2, 0.02);
+  EXPECT_NE(cov[1], 0.0);  // correlated x-y
+  for (int i = 0; i < 9; ++i) {
+    EXPECT_NEAR(odo[1].covariance[i / 3][i % 3], cov[i], 1e-6 * std::fabs(cov[i])) << i;
+  }
   EXPECT_EQ(odo[1].utime, 1000001);  // the action after the first frame
 
   const auto ranges = Decode<beacon_ranges_t>(events, "CIVNAV_BEACON_RANGES");
@@ -505,7 +518,10 @@ void ExpectSameOdometry(const std::vector<odometry_t>& a, const std::vector<odom
     if (!covariance) continue;
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) {
-        EXPECT_DOUBLE_EQ(a[i].covariance[r][c], b[i].covariance[r][c]) << i;
+        // MRPT keeps the motion model's deviations as floats.
+        EXPECT_NEAR(a[i].covariance[r][c], b[i].covariance[r][c],
+                    1e-6 * std::fabs(a[i].covariance[r][c]) + 1e-15)
+            << i;
       }
     }
   }

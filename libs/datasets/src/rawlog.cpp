@@ -1,5 +1,6 @@
 #include "civnav/datasets/rawlog.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -207,24 +208,31 @@ void Writer::AddOdometry(int64_t utime, const Pose2& increment,
   if (impl_->closed) throw std::logic_error("rawlog::Writer: AddOdometry after Close");
   impl_->FlushPair();
   mrpt::obs::CActionRobotMovement2D m;
-  m.timestamp = ToMrpt(utime);
   const mrpt::poses::CPose2D mean(increment.x_m, increment.y_m, increment.theta_rad);
+  mrpt::obs::CActionRobotMovement2D::TMotionModelOptions model;  // MRPT's defaults
   bool has_covariance = false;
   for (double v : covariance) has_covariance |= v != 0;
   if (has_covariance) {
-    // MRPT serialises the pose-change PDF itself only for a method other than emOdometry (for
-    // emOdometry it recomputes the PDF from the raw reading and the motion model when read).
-    mrpt::math::CMatrixDouble33 cov;
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) cov(i, j) = covariance[3 * i + j];
-    }
-    m.estimationMethod = mrpt::obs::CActionRobotMovement2D::emScan2DMatching;
-    m.rawOdometryIncrementReading = mean;
-    m.poseChange = mrpt::poses::CPosePDFGaussian::Create(mean, cov);
-  } else {
-    // A plain odometry reading: MRPT's default Gaussian motion model gives its uncertainty.
-    m.computeFromOdometry(mean, mrpt::obs::CActionRobotMovement2D::TMotionModelOptions());
+    // MRPT's Gaussian model with a1..a4 = 0 gives C = J diag(s_xy^2, s_xy^2, s_phi^2) J^T, with
+    // J = [H, j; 0 1], H the rotation by dphi/2 and j = d(x, y)/d(phi) (as computeFromOdometry);
+    // s_phi^2 = C_phiphi, and s_xy^2 from the trace of the x-y block less s_phi^2 |j|^2.
+    const double half = 0.5 * increment.theta_rad;
+    const double c = std::cos(half), s = std::sin(half);
+    const double jx = -s * increment.x_m - c * increment.y_m;
+    const double jy = c * increment.x_m - s * increment.y_m;
+    const double var_phi = std::max(0.0, covariance[8]);
+    const double var_xy =
+        std::max(0.0, 0.5 * (covariance[0] + covariance[4] - var_phi * (jx * jx + jy * jy)));
+    model.modelSelection = mrpt::obs::CActionRobotMovement2D::mmGaussian;
+    model.gaussianModel.a1 = model.gaussianModel.a2 = 0;
+    model.gaussianModel.a3 = model.gaussianModel.a4 = 0;
+    model.gaussianModel.minStdXY = std::sqrt(var_xy);
+    model.gaussianModel.minStdPHI = std::sqrt(var_phi);
   }
+  // Always emOdometry: rbpf-slam treats other estimation methods differently (measured: MRPT's
+  // RO-SLAM demo stored as emScan2DMatching gave 20x the beacon error).
+  m.computeFromOdometry(mean, model);
+  m.timestamp = ToMrpt(utime);
   impl_->action.insert(m);
   impl_->have_action = true;
 }

@@ -92,11 +92,14 @@ int64_t UtimeToMrptTicks(int64_t utime);
 /// Writes an action/sensory-frame rawlog (gzip-compressed when the name ends in ".gz", plain
 /// otherwise, as MRPT's tools read both): each odometry increment becomes a
 /// CActionRobotMovement2D in its own action collection, followed by a sensory frame with the
-/// observations added after it (possibly none). An increment with a covariance is stored as that
-/// Gaussian exactly (estimation method emScan2DMatching: MRPT serialises the PDF only for a method
-/// other than emOdometry); one whose covariance is all zero (not given) as a raw odometry reading
-/// with MRPT's default Gaussian motion model (emOdometry), the uncertainty MRPT's own tools
-/// give a plain odometry reading. Observations added before the first increment get a zero
+/// observations added after it (possibly none). Every increment is a raw odometry reading
+/// (estimation method emOdometry, the one rbpf-slam treats as odometry; MRPT stores the reading
+/// and its motion model, and recomputes the Gaussian when it reads the file): with a covariance,
+/// MRPT's Gaussian motion model fitted to it (a1..a4 = 0, minStdPHI = sqrt(C_phiphi), minStdXY
+/// from the trace of the x-y block; exact for covariances of that model's form, as MRPT's own
+/// logs have, to float precision: other cross-correlations are not kept); with a covariance all
+/// zero (not given), MRPT's default Gaussian motion model, the uncertainty MRPT's own tools give a
+/// plain odometry reading. Observations added before the first increment get a zero
 /// increment stamped like the first of them. Throws std::runtime_error on I/O errors.
 class Writer {
  public:
