@@ -4,6 +4,7 @@
 // stream: dual laser-vision modules (laser_spots_t on CIVNAV_SPOTS, true poses as displacement_t on
 // GT_DISPLACEMENT, the true chain on GT_CHAIN).
 
+#include "beacons.h"
 #include "civnav/convert/displacement.h"
 #include "civnav/convert/screen.h"
 #include "civnav/displacement/config_io.h"
@@ -173,16 +174,30 @@ int main(int argc, char** argv) {
       "into a log with --out 'file://sim.lcmlog?mode=w'). Dual laser-vision modules: the geometry\n"
       "comes from the estimator config named by [scenario] estimator_config; the true motion of\n"
       "every module is base + amplitude * sin(omega t + k * phase_step), and z also moves by\n"
-      "z_drift_m_per_s * t + z_amplitude_m * sin(2 pi t / z_period_s) ([motion]).",
+      "z_drift_m_per_s * t + z_amplitude_m * sin(2 pi t / z_period_s) ([motion]). With\n"
+      "[scenario] stream = beacons: a robot among ID'd beacons with degraded odometry, noisy\n"
+      "ranges (scale, bias, NLOS, dropouts) and walkers with tags (config/beacons_*.ini).",
       {{"spots", "CIVNAV_SPOTS", "out: laser_spots_t"},
        {"truth", "GT_DISPLACEMENT", "out: displacement_t, true module poses"},
        {"truth_chain", "GT_CHAIN", "out: chain_t, true station poses"},
        {"images", "CIVNAV_SCREEN_IMAGES",
-        "out: image_t of the screen cameras ([scenario] output = images)"}},
+        "out: image_t of the screen cameras ([scenario] output = images)"},
+       {"odometry", "CIVNAV_ODOMETRY", "out: odometry_t ([scenario] stream = beacons)"},
+       {"beacon_ranges", "CIVNAV_BEACON_RANGES", "out: beacon_ranges_t (robot and tags)"},
+       {"truth_pose", "GT_POSE", "out: pose2d_t, the robot's true pose"},
+       {"truth_beacons", "GT_BEACONS", "out: beacon_map_t, the true beacons"},
+       {"truth_tags", "GT_TAG_POSES", "out: pose2d_t, the tags' true positions"}},
       false,
       {{"--seed", "N", "seed of the simulated noise, 0 .. 4294967295", "scenario", "seed"}}};
-  return civnav::runtime::Main(argc, argv, spec,
-                               [](const Config& c, const civnav::runtime::Options&) {
-                                 return std::make_unique<SimNode>(c);
-                               });
+  return civnav::runtime::Main(
+      argc, argv, spec,
+      [](const Config& c,
+         const civnav::runtime::Options&) -> std::unique_ptr<civnav::runtime::Node> {
+        // [scenario] stream: displacement (the modules, the default) or beacons (beacons.cpp).
+        if (c.GetChoiceOr("scenario", "stream", "displacement", {"displacement", "beacons"}) ==
+            "beacons") {
+          return civnav::simapp::MakeBeaconSimNode(c);
+        }
+        return std::make_unique<SimNode>(c);
+      });
 }

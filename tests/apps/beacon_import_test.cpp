@@ -502,6 +502,73 @@ TEST(ImportRawlog, MrptRoSlamDemo) {
   EXPECT_EQ(map[0].n_beacons, 15);
 }
 
+// ---- civnav-sim beacons stream ----
+
+TEST(SimBeacons, ShippedWalkersScenarioWritesEveryChannelDeterministically) {
+  Dir d("sim_beacons");
+  const std::string cfg = std::string(CIVNAV_SOURCE_DIR) + "/config/beacons_walkers.ini";
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + cfg + " --out 'file://" +
+                       (d / "a.lcmlog") + "?mode=w'",
+                   &out),
+            0)
+      << out;
+  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + cfg + " --out 'file://" +
+                       (d / "b.lcmlog") + "?mode=w'",
+                   &out),
+            0)
+      << out;
+  ASSERT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + cfg + " --seed 9 --out 'file://" +
+                       (d / "c.lcmlog") + "?mode=w'",
+                   &out),
+            0)
+      << out;
+  EXPECT_EQ(apps_test::ReadText(d / "a.lcmlog"), apps_test::ReadText(d / "b.lcmlog"));
+  EXPECT_NE(apps_test::ReadText(d / "a.lcmlog"), apps_test::ReadText(d / "c.lcmlog"));
+  const auto events = ReadLog(d / "a.lcmlog");
+  ExpectTimeOrdered(events);
+  const auto odo = Decode<odometry_t>(events, "CIVNAV_ODOMETRY");
+  ASSERT_EQ(odo.size(), 3001u);  // the start and 600 s at 5 Hz
+  EXPECT_EQ(odo[0].dx_m, 0.0);
+  const auto truth = Decode<pose2d_t>(events, "GT_POSE");
+  ASSERT_EQ(truth.size(), odo.size());
+  EXPECT_EQ(odo[0].x_m, truth[0].x_m);  // starts at the true pose
+  // The odometry drifts from the truth (heading bias), but not wildly.
+  const double drift =
+      std::hypot(odo.back().x_m - truth.back().x_m, odo.back().y_m - truth.back().y_m);
+  EXPECT_GT(drift, 0.5);
+  EXPECT_LT(drift, 50.0);
+  const auto map = Decode<beacon_map_t>(events, "GT_BEACONS");
+  ASSERT_EQ(map.size(), 1u);
+  EXPECT_EQ(map[0].n_beacons, 15);
+  EXPECT_DOUBLE_EQ(map[0].beacons[0].z_m, 1.5);
+  std::map<int, int> per_tag;
+  for (const auto& r : Decode<beacon_ranges_t>(events, "CIVNAV_BEACON_RANGES")) ++per_tag[r.tag_id];
+  EXPECT_EQ(per_tag.size(), 4u);  // the robot and three tags
+  EXPECT_GT(per_tag[-1], 1000);
+  EXPECT_GT(per_tag[2], 1000);
+  EXPECT_EQ(Decode<pose2d_t>(events, "GT_TAG_POSES").size(), 3u * 1200u);
+  // The export keeps the robot's ranges and leaves the tags' out.
+  ASSERT_EQ(
+      RunCmd(std::string(EXPORT_EXE) + " rawlog " + (d / "a.lcmlog") + " --out " + (d / "a.rawlog"),
+             &out),
+      0)
+      << out;
+  EXPECT_NE(out.find("beacon ranges " + std::to_string(per_tag[-1])), std::string::npos) << out;
+}
+
+TEST(SimBeacons, BadScenarioKeyExits2NamingIt) {
+  Dir d("sim_beacons_bad");
+  WriteText(d / "s.ini", "[scenario]\nstream = beacons\n[ranges]\nnlos_probability = 1.5\n");
+  std::string out;
+  EXPECT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + (d / "s.ini") + " --out 'file://" +
+                       (d / "x.lcmlog") + "?mode=w'",
+                   &out),
+            2)
+      << out;
+  EXPECT_NE(out.find("nlos_probability"), std::string::npos) << out;
+}
+
 // ---- civnav-export rawlog: import -> export -> import gives the same messages ----
 
 void ExpectSameOdometry(const std::vector<odometry_t>& a, const std::vector<odometry_t>& b,
