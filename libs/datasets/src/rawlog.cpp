@@ -116,7 +116,13 @@ int64_t UtimeToMrptTicks(int64_t utime) { return utime * 10 + kUnixEpochTicks; }
 
 Contents Read(const std::string& path) {
   mrpt::io::CFileGZInputStream in;
-  if (!in.open(path)) throw std::runtime_error("cannot open rawlog '" + path + "'");
+  bool opened = false;
+  try {
+    opened = in.open(path);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot open rawlog '" + path + "': " + e.what());
+  }
+  if (!opened) throw std::runtime_error("cannot open rawlog '" + path + "'");
   auto ar = mrpt::serialization::archiveFrom(in);
   Contents c;
   size_t mrpt_entry = 0;
@@ -188,9 +194,13 @@ struct Writer::Impl {
 
 Writer::Writer(const std::string& path) : impl_(std::make_unique<Impl>()) {
   const bool gz = path.size() >= 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
-  if (!impl_->out.open(path, gz ? 6 : 0)) {
-    throw std::runtime_error("cannot write rawlog '" + path + "'");
+  bool opened = false;
+  try {
+    opened = impl_->out.open(path, gz ? 6 : 0);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot write rawlog '" + path + "': " + e.what());
   }
+  if (!opened) throw std::runtime_error("cannot write rawlog '" + path + "'");
   impl_->ar =
       std::make_unique<mrpt::serialization::CArchiveStreamBase<mrpt::io::CStream>>(impl_->out);
 }
