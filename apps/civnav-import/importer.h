@@ -80,5 +80,7 @@ const std::vector<Importer>& Importers();
 int ImportSpots(const std::vector<std::string>& args);
 int ImportCarmen(const std::vector<std::string>& args);
 int ImportImages(const std::vector<std::string>& args);
+int ImportPlaza(const std::vector<std::string>& args);
+int ImportRawlog(const std::vector<std::string>& args);
 
 }  // namespace civnav::import

@@ -31,3 +31,11 @@ civnav_add_program_test(corners_programs_test SOURCES corners_programs_test.cpp
 # Khera images with the shipped config.
 civnav_add_program_test(stripe_programs_test SOURCES stripe_test.cpp
   DEPS civnav::lcmtypes civnav::structured_light civnav::core civnav::opencv_videoio)
+
+# The beacon importers and exporter (plaza, rawlog) on files the tests write and on real data.
+find_package(mrpt-obs REQUIRED)
+find_package(mrpt-io REQUIRED)
+civnav_add_program_test(beacon_import_test SOURCES beacon_import_test.cpp
+  DEPS civnav::runtime civnav::lcmtypes mrpt::obs mrpt::io)
+target_compile_definitions(beacon_import_test PRIVATE EXPORT_EXE="$<TARGET_FILE:civnav-export>")
+add_dependencies(beacon_import_test civnav-export)
