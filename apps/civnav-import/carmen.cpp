@@ -76,9 +76,9 @@ int RunCarmen(const std::string& path, const std::string& out_target, const std:
       t.utime = utime;
       t.source = "civnav-import:carmen:corrected-laser-pose";
       t.id = -1;
-      t.x_m = p.x;
-      t.y_m = p.y;
-      t.theta_rad = p.theta;
+      t.x_m = p.x_m;
+      t.y_m = p.y_m;
+      t.theta_rad = p.theta_rad;
       out.Write(truth_channel, t);
       ++truths;
     }

@@ -35,6 +35,7 @@
 #include "beacons.h"
 #include "civnav/datasets/rawlog.h"
 #include "civnav/datasets/restamp.h"
+#include "civnav/features/noise.h"
 #include "importer.h"
 #include "ordered.h"
 
@@ -170,15 +171,17 @@ int RunRawlog(const std::string& path, const std::string& out_target, const std:
             ++beams_skipped;
             continue;
           }
+          const features::ProfilePoint q = features::LidarPoint(b.range_m, b.angle_rad, b.index);
           range_point_t p{};
           p.column = b.index;
-          p.x_m = -b.range_m * std::sin(b.angle_rad);
-          p.z_m = b.range_m * std::cos(b.angle_rad);
+          p.x_m = q.x_m;
+          p.z_m = q.z_m;
           p.resolution_m = resolution;
           p.quality = 1.0f;
           m.points.push_back(p);
         }
         m.n_points = static_cast<int32_t>(m.points.size());
+        m.columns = static_cast<int32_t>(r.beams.size());  // beams examined
         ordered.Add(kRangeProfilesChannel, m);
         break;
       }

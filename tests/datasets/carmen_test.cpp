@@ -33,8 +33,8 @@ std::string RobotLaser(int n, double start, double step, double max_range, F ran
   s << "ROBOTLASER1 0 " << start << " " << (n - 1) * step << " " << step << " " << max_range
     << " 0.01 0 " << n;
   for (int i = 0; i < n; ++i) s << " " << range(i);
-  s << " 0 " << laser.x << " " << laser.y << " " << laser.theta << " " << robot.x << " " << robot.y
-    << " " << robot.theta << " 0 0 0 0 0 " << t << " host " << t + 0.5 << "\n";
+  s << " 0 " << laser.x_m << " " << laser.y_m << " " << laser.theta_rad << " " << robot.x_m << " " << robot.y_m
+    << " " << robot.theta_rad << " 0 0 0 0 0 " << t << " host " << t + 0.5 << "\n";
   return s.str();
 }
 
@@ -69,14 +69,14 @@ TEST(Carmen, RobotLaser1With361BeamsAndVertexComposedWithTheLaserOffset) {
   EXPECT_DOUBLE_EQ(l.timestamp_s, 100.25);
   EXPECT_DOUBLE_EQ(l.logger_timestamp_s, 100.75);
   const Pose2 o = l.LaserOffset();
-  EXPECT_NEAR(o.x, offset.x, 1e-9);
-  EXPECT_NEAR(o.y, offset.y, 1e-9);
-  EXPECT_NEAR(o.theta, offset.theta, 1e-9);
+  EXPECT_NEAR(o.x_m, offset.x_m, 1e-9);
+  EXPECT_NEAR(o.y_m, offset.y_m, 1e-9);
+  EXPECT_NEAR(o.theta_rad, offset.theta_rad, 1e-9);
   const Pose2 w = log.CorrectedLaserPose(0);
   const Pose2 expected = Compose({10, 20, 1.0}, offset);
-  EXPECT_NEAR(w.x, expected.x, 1e-9);
-  EXPECT_NEAR(w.y, expected.y, 1e-9);
-  EXPECT_NEAR(w.theta, 1.3, 1e-9);
+  EXPECT_NEAR(w.x_m, expected.x_m, 1e-9);
+  EXPECT_NEAR(w.y_m, expected.y_m, 1e-9);
+  EXPECT_NEAR(w.theta_rad, 1.3, 1e-9);
 }
 
 TEST(Carmen, FlaserBeamConventionAndARecordWithoutReturns) {

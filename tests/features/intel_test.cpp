@@ -45,7 +45,7 @@ std::vector<Scan> ReadIntel(const std::string& path) {
       scan.points.push_back(p);
     }
     const datasets::Pose2 w = log.CorrectedLaserPose(i);
-    scan.world_T_laser = {w.x, w.y, w.theta};
+    scan.world_T_laser = {w.x_m, w.y_m, w.theta_rad};
     scans.push_back(scan);
   }
   return scans;

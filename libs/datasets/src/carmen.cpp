@@ -11,17 +11,6 @@
 
 namespace civnav::datasets {
 
-Pose2 Compose(const Pose2& a, const Pose2& b) {
-  const double c = std::cos(a.theta), s = std::sin(a.theta);
-  return {a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y,
-          std::remainder(a.theta + b.theta, 2 * M_PI)};
-}
-
-Pose2 Inverse(const Pose2& a) {
-  const double c = std::cos(a.theta), s = std::sin(a.theta);
-  return {-c * a.x - s * a.y, s * a.x - c * a.y, std::remainder(-a.theta, 2 * M_PI)};
-}
-
 bool CarmenLaser::HasReturn(int beam) const {
   const double r = ranges_m[static_cast<size_t>(beam)];
   return std::isfinite(r) && r > 0 && r <= max_range_m;
@@ -86,9 +75,9 @@ class Fields {
   }
   Pose2 Pose(const char* what) {
     Pose2 p;
-    p.x = Real(what);
-    p.y = Real(what);
-    p.theta = Real(what);
+    p.x_m = Real(what);
+    p.y_m = Real(what);
+    p.theta_rad = Real(what);
     return p;
   }
   void End() {

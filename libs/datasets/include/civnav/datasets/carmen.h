@@ -30,17 +30,9 @@
 #include <string>
 #include <vector>
 
+#include "civnav/datasets/pose2.h"
+
 namespace civnav::datasets {
-
-/// A planar pose x, y (metres), theta (radians, counter-clockwise).
-struct Pose2 {
-  double x = 0, y = 0, theta = 0;
-};
-
-/// a * b (b expressed in a's frame).
-Pose2 Compose(const Pose2& a, const Pose2& b);
-/// a^-1.
-Pose2 Inverse(const Pose2& a);
 
 /// One laser record.
 struct CarmenLaser {
@@ -65,7 +57,7 @@ struct CarmenLaser {
   bool HasReturn(int beam) const;
   int Returns() const;
   /// The laser in the robot frame: robot^-1 * laser.
-  Pose2 LaserOffset() const { return Compose(Inverse(robot), laser); }
+  Pose2 LaserOffset() const { return Between(robot, laser); }
 };
 
 struct CarmenLog {
