@@ -27,6 +27,20 @@ struct Dir {
   fs::path path;
 };
 
+/// A shell snippet that waits (up to 30 s) until some process here has bound UDP `port`: a program
+/// started in the background is listening once its LCM socket exists, however loaded the machine.
+inline std::string WaitForUdpPort(int port) {
+  return "for i in $(seq 300); do ss -uln | grep -q ':" + std::to_string(port) +
+         " ' && break; sleep 0.1; done; sleep 0.2; ";
+}
+
+/// A shell snippet that asks the background job `$pid` to stop with SIGINT, repeating every 0.5 s
+/// until it has gone (a signal that arrives before its handler exists is ignored in a
+/// non-interactive shell's background job), then waits for it and keeps its exit status.
+inline std::string StopWithSigint() {
+  return "sleep 0.5; while kill -INT $pid 2> /dev/null; do sleep 0.5; done; wait $pid";
+}
+
 inline std::string ReadText(const std::string& path) {
   std::ifstream in(path);
   std::stringstream s;

@@ -232,7 +232,9 @@ TEST(ImportPlaza, DegradeOdometryIsSeededAndChangesOnlyOdometry) {
   for (size_t i = 0; i < plain.size(); ++i) {
     EXPECT_EQ(plain[i].channel, a[i].channel);
     EXPECT_EQ(plain[i].timestamp, a[i].timestamp);
-    if (plain[i].channel != "CIVNAV_ODOMETRY") EXPECT_EQ(plain[i].data, a[i].data) << i;
+    if (plain[i].channel != "CIVNAV_ODOMETRY") {
+      EXPECT_EQ(plain[i].data, a[i].data) << i;
+    }
   }
   const auto po = Decode<odometry_t>(plain, "CIVNAV_ODOMETRY");
   const auto ao = Decode<odometry_t>(a, "CIVNAV_ODOMETRY");

@@ -29,6 +29,8 @@ namespace {
 using civnav::apps_test::Dir;
 using civnav::apps_test::ReadText;
 using civnav::apps_test::RunCmd;
+using civnav::apps_test::StopWithSigint;
+using civnav::apps_test::WaitForUdpPort;
 using civnav::apps_test::WriteText;
 namespace fs = std::filesystem;
 
@@ -847,11 +849,8 @@ TEST(Programs, LiveUdpMulticastInsidePrivateNamespace) {
       "set -e; ip link set lo up multicast on; ip route add 224.0.0.0/4 dev lo; " +
       std::string(ESTIMATOR_EXE) + " --config " + Source("config/displacement_paper.ini") +
       " --in '" + url + "' --out '" + url + "' --results " + (d / "res") + " > " + (d / "est.out") +
-      " 2>&1 & pid=$!; "
-      // Ready when its UDP socket is bound (a loaded machine may take longer than a second).
-      "for i in $(seq 300); do ss -uln | grep -q ':7667 ' && break; sleep 0.1; done; sleep 0.2; " +
-      IMPORT_EXE + " spots " + (d / "spots.csv") + " --out '" + url +
-      "'; sleep 2; kill -INT $pid; wait $pid";
+      " 2>&1 & pid=$!; " + WaitForUdpPort(7667) + IMPORT_EXE + " spots " + (d / "spots.csv") +
+      " --out '" + url + "'; sleep 2; " + StopWithSigint();
   WriteText(d / "live.sh", script);
   ASSERT_EQ(RunCmd("unshare -n bash " + (d / "live.sh"), &out), 0) << out;
   std::ifstream est(d / "est.out");

@@ -21,6 +21,8 @@ namespace {
 using apps_test::Dir;
 using apps_test::ReadText;
 using apps_test::RunCmd;
+using apps_test::StopWithSigint;
+using apps_test::WaitForUdpPort;
 using apps_test::WriteText;
 
 const std::string kSim = SIM_EXE;
@@ -200,8 +202,8 @@ TEST(RuntimeRulesPrograms, SimPublishingLiveKeepsTheScenarioPaceAndStopsOnSigint
   EXPECT_NE(out.find("civnav-sim: in 0, out 33,"), std::string::npos) << out;
   // A 60-second scenario stopped after a moment ends cleanly, with what it sent so far.
   WriteScenario(d, 60, 10, 1);
-  ASSERT_EQ(RunCmd("{ " + kSim + " --config " + (d / "scenario.ini") +
-                       " --out memq:// & pid=$!; sleep 0.5; kill -INT $pid; wait $pid; }",
+  ASSERT_EQ(RunCmd("{ " + kSim + " --config " + (d / "scenario.ini") + " --out memq:// & pid=$!; " +
+                       StopWithSigint() + "; }",
                    &out),
             0)
       << out;
@@ -224,9 +226,9 @@ TEST(RuntimeRulesPrograms, LiveProgramReceivesEveryMessageLogplayerPlays) {
   WriteText(d / "live.sh",
             "set -e; ip link set lo up multicast on; ip route add 224.0.0.0/4 dev lo; " +
                 kEstimator + " --config " + (d / "est.ini") + " --in '" + url + "' --out '" + url +
-                "' --results " + (d / "res") + " > " + (d / "est.out") +
-                " 2>&1 & pid=$!; sleep 1; lcm-logplayer --speed 1 --lcm-url '" + url + "' " +
-                (d / "sim.lcmlog") + "; sleep 0.5; kill -INT $pid; wait $pid");
+                "' --results " + (d / "res") + " > " + (d / "est.out") + " 2>&1 & pid=$!; " +
+                WaitForUdpPort(7667) + "lcm-logplayer --speed 1 --lcm-url '" + url + "' " +
+                (d / "sim.lcmlog") + "; " + StopWithSigint());
   ASSERT_EQ(RunCmd("unshare -n bash " + (d / "live.sh"), &out), 0)
       << out << ReadText(d / "est.out");
   const std::string n = std::to_string(spots);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <regex>
 
@@ -149,6 +150,33 @@ TEST(RuntimeRules, DuplicateMemoryIsBoundedAndJumpConfigurable) {
   EXPECT_EQ(c.rejected.at("duplicate"), 1u);
   EXPECT_EQ(c.rejected.at("jump"), 1u);
   EXPECT_EQ(c.accepted, 4u);
+  fs::remove_all(dir);
+}
+
+TEST(RuntimeRules, MessagesDifferingInOneBitAreNotDuplicates) {
+  // Same size, same utime, same source: only one bit of one coordinate differs, at the end of the
+  // message (the lowest mantissa bits) or at its start (the utime's lowest bit).
+  const fs::path dir = TempDir("onebit");
+  std::vector<std::pair<laser_spots_t, int64_t>> events;
+  for (int k = 0; k < 64; ++k) {
+    laser_spots_t m = Spots(1000, "a");
+    m.spots[0].u_m = 0.25 + std::ldexp(static_cast<double>(k), -54);
+    m.spots[0].v_m = -0.125;
+    events.push_back({m, k + 1});
+  }
+  events.push_back({events.back().first, 65});  // the one true duplicate
+  laser_spots_t later = events.back().first;
+  later.utime = 1001;
+  events.push_back({later, 66});
+  WriteLog(dir / "in.lcmlog", events);
+  WriteFile(dir / "c.ini", "[runtime]\nmax_jump_s = 10\n");
+  ASSERT_EQ(RunRules({"--config", (dir / "c.ini").string(), "--in", InLog(dir), "--out",
+                      "file://" + (dir / "out.lcmlog").string() + "?mode=w"}),
+            0);
+  const Counters& c = g_seen.counters;
+  EXPECT_EQ(c.accepted, 65u);
+  EXPECT_EQ(c.rejected.at("duplicate"), 1u);
+  EXPECT_EQ(c.rejected.size(), 1u);
   fs::remove_all(dir);
 }
 

@@ -56,13 +56,33 @@ std::string Number(double x, int digits = 6) {
 }
 
 // FNV-1a, 64 bits.
+// The fingerprint of a message for the duplicate check. Four independent multiply-xor lanes over
+// 8-byte words (a byte-wise FNV-1a takes about 1 ms per 0.9 MB camera image, 3% of a core at
+// 30 Hz), the tail byte by byte, then each lane through splitmix64's finaliser and the size mixed
+// in. Each step is a bijection of the lane, so no difference in the input is lost on the way.
+uint64_t Mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
 uint64_t Hash(const void* data, size_t size) {
-  uint64_t h = 14695981039346656037ull;
+  constexpr uint64_t kMul = 0x9e3779b97f4a7c15ull;  // odd: multiplying is a bijection
+  uint64_t lane[4] = {0x243f6a8885a308d3ull, 0x13198a2e03707344ull, 0xa4093822299f31d0ull,
+                      0x082efa98ec4e6c89ull};
   const auto* p = static_cast<const uint8_t*>(data);
-  for (size_t i = 0; i < size; ++i) {
-    h ^= p[i];
-    h *= 1099511628211ull;
+  size_t i = 0;
+  for (; i + 32 <= size; i += 32) {
+    for (int k = 0; k < 4; ++k) {
+      uint64_t w;
+      std::memcpy(&w, p + i + 8 * k, 8);
+      lane[k] = (lane[k] ^ w) * kMul;
+      lane[k] ^= lane[k] >> 32;
+    }
   }
+  for (; i < size; ++i) lane[i & 3] = (lane[i & 3] ^ p[i]) * kMul;
+  uint64_t h = Mix64(size);
+  for (uint64_t l : lane) h = Mix64(h ^ Mix64(l));
   return h;
 }
 
@@ -613,6 +633,11 @@ void WriteProvenance(const std::string& dir, const std::string& text) {
 
 int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& factory) {
   const std::string start_utc = UtimeToIso8601(NowUtime());
+  // Signals first: a SIGINT or SIGTERM during start-up is honoured once the loop begins (it ends
+  // at once, with the summary), instead of being lost (a background job of a non-interactive
+  // shell starts with SIGINT ignored) or killing the program before it says anything.
+  g_stop.store(false);
+  InstallSignalHandlers();
   Options options;
   try {
     bool exit_now = false;
@@ -703,8 +728,6 @@ int Main(int argc, char** argv, const ProgramSpec& spec, const NodeFactory& fact
     return 2;
   }
 
-  g_stop.store(false);
-  InstallSignalHandlers();
   Context ctx(spec, options, channels, in_ptr, out.lcm.get(), out.log.get(), settings);
   int status = 0;
   std::string error;
