@@ -1,5 +1,7 @@
 civnav_add_library(structured_light
   SOURCES
+    src/board.cpp
+    src/calibrate.cpp
     src/camera.cpp
     src/camera_io.cpp
     src/detect.cpp
