@@ -114,8 +114,9 @@ std::optional<std::vector<Eigen::Vector2d>> DetectBoard(const ImageView& image,
   std::vector<cv::Point2f> points;
   bool found = false;
   if (board.type == BoardSpec::Type::kChessboard) {
-    found = cv::findChessboardCorners(grey, size, points,
-                                      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+    found = cv::findChessboardCorners(
+        grey, size, points,
+        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
     if (found) {
       // Window half-size: under half the smallest distance between neighbouring corners, so the
       // window never reaches the next corner; at most 11 px (OpenCV's samples), at least 2 px.
