@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <cmath>
 #include <random>
 
@@ -199,4 +201,196 @@ TEST(CalibrateCamera, RefusesTooFewViewsAndWrongPointCounts) {
   EXPECT_THROW(sl::CalibrateCamera(two, b, 640, 480), sl::CalibrationError);
   std::vector<std::vector<Eigen::Vector2d>> wrong(3, std::vector<Eigen::Vector2d>(53));
   EXPECT_THROW(sl::CalibrateCamera(wrong, b, 640, 480), sl::CalibrationError);
+}
+
+namespace {
+
+// The laser of the laser tests: above the camera, tilted down 15 deg, slightly rolled.
+const Eigen::Vector4d kLaser(0.05, std::cos(15 * M_PI / 180), -std::sin(15 * M_PI / 180), 0.08);
+
+double NormalAngleDeg(const Eigen::Vector4d& a, const Eigen::Vector4d& b) {
+  const double c = std::abs(a.head<3>().normalized().dot(b.head<3>().normalized()));
+  return std::acos(std::min(1.0, c)) * 180 / M_PI;
+}
+// Signed offset D of the plane normalised with D >= 0.
+double Offset(const Eigen::Vector4d& p) { return std::abs(p[3]) / p.head<3>().norm(); }
+
+// The board centre on the stripe's line at depth z: the laser plane at x = 0.
+Eigen::Vector3d OnStripe(double x, double z) {
+  const double y = -(kLaser[0] * x + kLaser[2] * z + kLaser[3]) / kLaser[1];
+  return {x, y, z};
+}
+
+struct LaserViews {
+  std::vector<sl::IntensityImage> board, stripe;
+  std::vector<sl::BoardPose> poses;
+};
+
+// Five board poses across the stripe; views 1 and 3 carry a bright reflection over half the
+// board, and the laser also lights the wall 1.5 m away beside the board.
+LaserViews RenderLaserViews(const sl::BoardSpec& b) {
+  struct P {
+    double x, z, rx, ry, rz;
+  };
+  const P ps[] = {{0, 0.5, 10, -25, 0},
+                  {0.03, 0.6, -15, 0, 10},
+                  {-0.03, 0.7, 5, 25, -5},
+                  {0, 0.55, 20, 15, 0},
+                  {0.02, 0.65, -10, -15, 5}};
+  LaserViews out;
+  unsigned seed = 100;
+  int k = 0;
+  for (const P& p : ps) {
+    sl::testing::Scene s;
+    s.board = b;
+    s.pose = sl::testing::PoseFacing(b, OnStripe(p.x, p.z), p.rx, p.ry, p.rz);
+    s.seed = seed++;
+    out.board.push_back(RenderScene(Rays(), s));
+    s.laser = kLaser;
+    if (k == 1 || k == 3) {
+      // A reflection: the laser's plane turned by 4 deg about the camera x axis.
+      const double a = 19 * M_PI / 180;
+      s.reflection = Eigen::Vector4d(0.05, std::cos(a), -std::sin(a), 0.08);
+      s.reflection_x0 = 0;
+      s.reflection_x1 = 0.5 * b.Extent()[1];
+      s.reflection_amplitude = 200;
+    }
+    s.seed = seed++;
+    out.stripe.push_back(RenderScene(Rays(), s));
+    out.poses.push_back(*s.pose);
+    ++k;
+  }
+  return out;
+}
+
+sl::DetectorSettings LaserDetector() {
+  sl::DetectorSettings d;
+  d.threshold = 20;  // the stripe on black squares is 45 above the laser-off image
+  d.expected_width_px = 4;
+  return d;
+}
+
+}  // namespace
+
+TEST(LaserPlane, FromTheStripeOnBoards) {
+  const sl::BoardSpec b = Board(sl::BoardSpec::Type::kChessboard);
+  const sl::Camera cam(TestCamera());
+  const LaserViews lv = RenderLaserViews(b);
+  std::vector<std::vector<Eigen::Vector3d>> views;
+  int off_target = 0;
+  for (size_t k = 0; k < lv.stripe.size(); ++k) {
+    const auto pts = sl::DetectBoard(View(lv.board[k]), b);
+    ASSERT_TRUE(pts) << k;
+    const auto pose = sl::EstimateBoardPose(cam, b, *pts);
+    ASSERT_TRUE(pose) << k;
+    // The pose is the rendered one (a board seen from either end gives the same plane).
+    EXPECT_LT(std::abs(pose->R.col(2).dot(lv.poses[k].R.col(2))), 1.0 + 1e-12);
+    EXPECT_GT(std::abs(pose->R.col(2).dot(lv.poses[k].R.col(2))), std::cos(0.2 * M_PI / 180));
+    const sl::ImageView bv = View(lv.board[k]);
+    const auto I = sl::StripeIntensity(View(lv.stripe[k]), &bv, sl::LaserColour{});
+    const auto s =
+        sl::StripePointsOnTarget(cam, I, LaserDetector(), sl::BoardTarget(*pose, b, b.spacing_m));
+    EXPECT_GT(s.points.size(), 100u) << k;
+    off_target += s.off_target;
+    views.push_back(s.points);
+  }
+  EXPECT_GT(off_target, 500);  // the stripe on the wall beside the board, every view
+  const sl::PlaneFit fit = sl::FitLaserPlane(views);
+  const double angle = NormalAngleDeg(fit.abcd, kLaser);
+  std::printf(
+      "normal error %.4f deg, offset error %.4f mm, rms %.4f mm, inliers %d, outliers %d "
+      "(views: %d %d %d %d %d)\n",
+      angle, (Offset(fit.abcd) - Offset(kLaser)) * 1e3, fit.rms_m * 1e3, fit.inliers, fit.outliers,
+      fit.view_outliers[0], fit.view_outliers[1], fit.view_outliers[2], fit.view_outliers[3],
+      fit.view_outliers[4]);
+  EXPECT_LT(angle, 1.0);
+  EXPECT_LT(angle, 0.2);
+  EXPECT_NEAR(Offset(fit.abcd), Offset(kLaser), 0.5e-3);
+  EXPECT_GE(fit.abcd[3], 0);
+  EXPECT_NEAR(fit.abcd.head<3>().norm(), 1, 1e-12);
+  EXPECT_LT(fit.rms_m, 0.7e-3);
+  EXPECT_EQ(fit.views_used, 5);
+  // The reflection views lose points to the fit, the clean views (almost) none.
+  EXPECT_GT(fit.view_outliers[1] + fit.view_outliers[3], 20);
+  EXPECT_LT(fit.view_outliers[0] + fit.view_outliers[2] + fit.view_outliers[4], 10);
+  // Without the robust step the reflection pulls the plane away.
+  std::vector<Eigen::Vector3d> all;
+  for (const auto& v : views) all.insert(all.end(), v.begin(), v.end());
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& x : all) c += x;
+  c /= all.size();
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  for (const auto& x : all) S += (x - c) * (x - c).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(S);
+  Eigen::Vector4d plain;
+  plain << es.eigenvectors().col(0), -es.eigenvectors().col(0).dot(c);
+  std::printf("plain least squares: normal error %.4f deg\n", NormalAngleDeg(plain, kLaser));
+  EXPECT_GT(NormalAngleDeg(plain, kLaser), 3 * angle);
+}
+
+TEST(LaserPlane, FromAFlatTargetAtKnownDistances) {
+  const sl::Camera cam(TestCamera());
+  std::vector<std::vector<Eigen::Vector3d>> views;
+  unsigned seed = 300;
+  for (double z : {0.5, 0.7, 0.9}) {
+    sl::testing::Scene s;
+    s.wall_z_m = z;  // the target fills the view
+    s.laser = kLaser;
+    s.seed = seed++;
+    const auto im = RenderScene(Rays(), s);
+    sl::DetectorSettings d = LaserDetector();
+    d.threshold = 120;  // the wall is at 90
+    const auto pts = sl::StripePointsOnTarget(cam, im, d, sl::FlatTarget(z));
+    EXPECT_GT(pts.points.size(), 600u);
+    EXPECT_EQ(pts.off_target, 0);
+    views.push_back(pts.points);
+  }
+  const sl::PlaneFit fit = sl::FitLaserPlane(views);
+  std::printf("flat target: normal error %.4f deg, offset error %.4f mm, rms %.4f mm\n",
+              NormalAngleDeg(fit.abcd, kLaser), (Offset(fit.abcd) - Offset(kLaser)) * 1e3,
+              fit.rms_m * 1e3);
+  EXPECT_LT(NormalAngleDeg(fit.abcd, kLaser), 0.2);
+  EXPECT_NEAR(Offset(fit.abcd), Offset(kLaser), 0.5e-3);
+  EXPECT_THROW(sl::FlatTarget(0), std::invalid_argument);
+}
+
+TEST(LaserPlane, RobustFitRejectsOutliersAndRefusesOneLine) {
+  // Points on four lines of a known plane, 0.2 mm noise, and 25% outliers up to 5 cm off it.
+  const Eigen::Vector4d truth =
+      Eigen::Vector4d(0.1, 0.9, -0.3, 0.07) / Eigen::Vector3d(0.1, 0.9, -0.3).norm();
+  const Eigen::Vector3d n = truth.head<3>();
+  const Eigen::Vector3d o = -truth[3] * n;
+  const Eigen::Vector3d e1 = n.cross(Eigen::Vector3d::UnitZ()).normalized(), e2 = n.cross(e1);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 2e-4);
+  std::uniform_real_distribution<double> off(-0.05, 0.05), along(-0.15, 0.15);
+  std::vector<std::vector<Eigen::Vector3d>> views(4);
+  int injected = 0;
+  for (int v = 0; v < 4; ++v) {
+    const double a = v * 0.5;
+    const Eigen::Vector3d dir = std::cos(a) * e1 + std::sin(a) * e2;
+    const Eigen::Vector3d base = o + (0.4 + 0.1 * v) * e2;
+    for (int i = 0; i < 200; ++i) {
+      Eigen::Vector3d X = base + along(rng) * dir + noise(rng) * n;
+      if (i % 4 == 0) {
+        double d = off(rng);
+        if (std::abs(d) < 0.005) d = 0.01;
+        X += d * n;
+        ++injected;
+      }
+      views[v].push_back(X);
+    }
+  }
+  const sl::PlaneFit fit = sl::FitLaserPlane(views);
+  EXPECT_LT(NormalAngleDeg(fit.abcd, truth), 0.1);
+  EXPECT_NEAR(fit.abcd[3], truth[3], 2e-4);
+  EXPECT_EQ(fit.outliers, injected);
+  EXPECT_NEAR(fit.rms_m, 2e-4, 5e-5);
+  // The same seed gives the same plane.
+  EXPECT_EQ(sl::FitLaserPlane(views).abcd, fit.abcd);
+  // One view: one line, no plane.
+  EXPECT_THROW(sl::FitLaserPlane({views[0]}), sl::CalibrationError);
+  // Two views on the same line: still one line.
+  EXPECT_THROW(sl::FitLaserPlane({views[0], views[0]}), sl::CalibrationError);
+  EXPECT_THROW(sl::FitLaserPlane({{}}), sl::CalibrationError);
 }
