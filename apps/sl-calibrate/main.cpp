@@ -41,7 +41,7 @@ const char* const kUsage =
     "usage:\n"
     "  sl-calibrate camera --board chessboard|circles|asymmetric-circles --pattern COLSxROWS\n"
     "                      --spacing-mm S --out FILE.yaml [--fix-k3] [--fix-aspect-ratio]\n"
-    "                      [--zero-tangential] IMAGE|FOLDER...\n"
+    "                      [--zero-tangential] [--subpix-window PX] IMAGE|FOLDER...\n"
     "  sl-calibrate laser --camera FILE|K_FILE,D_FILE --board TYPE --pattern COLSxROWS\n"
     "                     --spacing-mm S [--board-images IMAGE|FOLDER...]\n"
     "                     --stripe-images IMAGE|FOLDER... --out PLANE.txt [OPTIONS]\n"
@@ -53,7 +53,8 @@ const char* const kUsage =
     "  images (files in the order given; a folder: its images in natural order). Images where\n"
     "  the board is not found are listed and skipped. Writes an OpenCV FileStorage file\n"
     "  (camera_matrix, distortion_coefficients, image_width, image_height, rms_px) and prints\n"
-    "  rms_px=<RMS reprojection error> on its last line.\n"
+    "  rms_px=<RMS reprojection error> on its last line. --subpix-window: cornerSubPix's\n"
+    "  half-window in pixels (default: 0.4 x the corner spacing, 2 to 11; OpenCV's samples: 11).\n"
     "laser: the laser plane from the stripe on the board. The k-th board image (laser off) and "
     "the\n"
     "  k-th stripe image (laser on) show the same pose; the stripe is found on their difference.\n"
@@ -209,19 +210,27 @@ void WriteOrFail(const std::string& path, const std::string& text) {
 }
 
 int Camera(int argc, char** argv) {
-  const Args a = Parse(argc, argv, {"--board", "--pattern", "--spacing-mm", "--out"}, {},
-                       {"--fix-k3", "--fix-aspect-ratio", "--zero-tangential"});
+  const Args a =
+      Parse(argc, argv, {"--board", "--pattern", "--spacing-mm", "--out", "--subpix-window"}, {},
+            {"--fix-k3", "--fix-aspect-ratio", "--zero-tangential"});
   const sl::BoardSpec board = ParseBoard(a);
   const std::string out = a.Need("--out");
   if (a.positional.empty()) throw UsageError("no images given");
   const auto files = ExpandImages(a.positional);
+  int window = 0;
+  if (a.Has("--subpix-window")) {
+    const double w = ParseNumber("--subpix-window", a.Need("--subpix-window"));
+    if (!(w >= 1 && w <= 50 && w == std::floor(w)))
+      throw UsageError("--subpix-window: an integer in [1, 50] pixels");
+    window = static_cast<int>(w);
+  }
   std::vector<std::vector<Eigen::Vector2d>> views;
   std::vector<std::string> used;
   int width = 0, height = 0, not_found = 0;
   for (const auto& f : files) {
     const Image im = ReadImage(f);
     CheckSize(f, im.mat, &width, &height);
-    auto points = sl::DetectBoard(im.view(), board);
+    auto points = sl::DetectBoard(im.view(), board, window);
     if (!points) {
       std::cout << "board not found, skipped: " << f << "\n";
       ++not_found;

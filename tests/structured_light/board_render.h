@@ -14,6 +14,7 @@
 #include "civnav/structured_light/board.h"
 #include "civnav/structured_light/calibrate.h"
 #include "civnav/structured_light/camera.h"
+#include "test_util.h"
 
 namespace civnav::structured_light::testing {
 
@@ -47,6 +48,12 @@ class RayMap {
   double f_;
   std::vector<Eigen::Vector3d> rays_;
 };
+
+// The rays of DistortedCamera() (test_util.h), built once.
+inline const RayMap& DistortedCameraRays() {
+  static const RayMap m(DistortedCamera());
+  return m;
+}
 
 // camera_T_board from the board's centre in the camera frame and rotations about the camera's
 // x, y and z axes (degrees) of a board facing the camera (board axes = camera axes).

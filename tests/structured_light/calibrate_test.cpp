@@ -23,10 +23,7 @@ const sl::CameraIntrinsics& TestCamera() {
   static const sl::CameraIntrinsics k = sl::testing::DistortedCamera();
   return k;
 }
-const sl::testing::RayMap& Rays() {
-  static const sl::testing::RayMap m(TestCamera());
-  return m;
-}
+const sl::testing::RayMap& Rays() { return sl::testing::DistortedCameraRays(); }
 
 sl::BoardSpec Board(sl::BoardSpec::Type type) {
   sl::BoardSpec b;

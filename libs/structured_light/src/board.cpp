@@ -95,7 +95,8 @@ bool ParsePattern(const std::string& text, int* cols, int* rows, std::string* er
 }
 
 std::optional<std::vector<Eigen::Vector2d>> DetectBoard(const ImageView& image,
-                                                        const BoardSpec& board) {
+                                                        const BoardSpec& board,
+                                                        int subpix_half_window_px) {
   std::string error;
   if (!image.IsValid(&error))
     throw std::invalid_argument("structured_light::DetectBoard: " + error);
@@ -129,7 +130,9 @@ std::optional<std::vector<Eigen::Vector2d>> DetectBoard(const ImageView& image,
           if (i + 1 < board.rows)
             spacing = std::min(spacing, cv::norm(points[(i + 1) * board.cols + j] - p));
         }
-      const int half = std::clamp(static_cast<int>(0.4 * spacing), 2, 11);
+      const int half = subpix_half_window_px > 0
+                           ? subpix_half_window_px
+                           : std::clamp(static_cast<int>(0.4 * spacing), 2, 11);
       cv::cornerSubPix(
           grey, points, cv::Size(half, half), cv::Size(-1, -1),
           cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-3));

@@ -10,8 +10,9 @@
 //                       by s; s is half the distance between neighbouring centres of one row
 //                       (the diagonal neighbour spacing is s sqrt(2)), as in OpenCV's samples.
 // Detection: findChessboardCorners (adaptive threshold, normalised image) refined by cornerSubPix
-// (window half-size from the corners' own spacing, at most 11 px, 1e-3 px), or findCirclesGrid
-// (blob centroids, sub-pixel by construction). Points come in OpenCV's order, row by row.
+// (window half-size 0.4 x the smallest corner spacing in pixels, 2 to 11 px, 1e-3 px), or
+// findCirclesGrid (blob centroids, sub-pixel by construction). Points come in OpenCV's order, row
+// by row.
 #pragma once
 
 #include <Eigen/Core>
@@ -46,7 +47,10 @@ bool ParsePattern(const std::string& text, int* cols, int* rows, std::string* er
 // The board's points in a grey or colour image (colour is converted to luminance), or nullopt
 // when the board is not found (all points or none). Throws std::invalid_argument for an invalid
 // view or board.
+// `subpix_half_window_px` (chessboard only): cornerSubPix's window half-size; 0 (default) takes
+// it from the corners' spacing as above, OpenCV's samples use 11.
 std::optional<std::vector<Eigen::Vector2d>> DetectBoard(const ImageView& image,
-                                                        const BoardSpec& board);
+                                                        const BoardSpec& board,
+                                                        int subpix_half_window_px = 0);
 
 }  // namespace civnav::structured_light
