@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -264,47 +266,96 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
   const int W = im.width, H = im.height;
   Detection d;
   d.columns.assign(W, StripeCentre{});
-  std::vector<std::vector<Region>> candidates(W);
+  // Runs of rows above the threshold, found row by row in the image's memory order (the
+  // per-row comparison vectorises; only the columns where a run starts or ends are visited), then
+  // bucketed by column in row order. A value I is above the threshold T when I > T, i.e. (8-bit
+  // values) I > floor(T).
+  const int t8 = static_cast<int>(std::floor(s.threshold));
+  const int Wp = (W + 7) / 8 * 8;
+  std::vector<uint8_t> in_run(Wp, 0), change(Wp, 0);
+  std::vector<int> start(W, 0);
+  struct Run {
+    int u, begin, end;
+  };
+  std::vector<Run> runs;
+  runs.reserve(static_cast<size_t>(W) * 2);
+  for (int v = 0; v < H; ++v) {
+    const uint8_t* row = im.data.data() + static_cast<size_t>(v) * W;
+    uint8_t* ch = change.data();
+    const uint8_t* ir = in_run.data();
+    for (int u = 0; u < W; ++u) ch[u] = static_cast<uint8_t>((row[u] > t8) ^ ir[u]);
+    for (int u0 = 0; u0 < W; u0 += 8) {
+      uint64_t w;
+      std::memcpy(&w, ch + u0, 8);
+      while (w) {
+        const int u = u0 + (__builtin_ctzll(w) >> 3);
+        w &= w - 1;
+        if (!in_run[u]) {
+          in_run[u] = 1;
+          start[u] = v;
+        } else {
+          in_run[u] = 0;
+          runs.push_back({u, start[u], v});
+        }
+      }
+    }
+  }
+  for (int u = 0; u < W; ++u)
+    if (in_run[u]) runs.push_back({u, start[u], H});
+  // Bucket by column (stable: each column's runs stay in row order).
+  std::vector<int> first_run(W + 1, 0);
+  for (const Run& r : runs) ++first_run[r.u + 1];
+  for (int u = 0; u < W; ++u) first_run[u + 1] += first_run[u];
+  std::vector<Run> by_column(runs.size());
+  {
+    std::vector<int> next(first_run.begin(), first_run.end() - 1);
+    for (const Run& r : runs) by_column[next[r.u]++] = r;
+  }
+  // Per column, the lobes of each run, measured on the rows around it only: Measure reads at most
+  // gap + margin rows beyond a region (the background), the centre one row beyond it.
+  const int reach = static_cast<int>(std::ceil(0.5 * s.expected_width_px)) +
+                    static_cast<int>(std::ceil(s.background_margin_px)) +
+                    static_cast<int>(std::ceil(s.expected_width_px)) + 2;
+  std::vector<Region> candidates;  // of column u: [first_candidate[u], first_candidate[u + 1])
+  std::vector<int> first_candidate(W + 1, 0);
   std::vector<double> column_max(W, 0);
   std::vector<float> col(H);
   std::vector<uint8_t> taken(H);
   std::vector<Region> lobes;
-  const float T = static_cast<float>(s.threshold);
   for (int u = 0; u < W; ++u) {
-    for (int v = 0; v < H; ++v) col[v] = im.data[static_cast<size_t>(v) * W + u];
-    std::vector<Region>& c = candidates[u];
-    bool any = false;
-    for (int v = 0; v < H;) {
-      if (col[v] <= T) {
-        ++v;
-        continue;
-      }
-      int e = v;
-      while (e < H && col[e] > T) ++e;
-      any = true;
+    const size_t c0 = candidates.size();
+    const bool any = first_run[u + 1] > first_run[u];
+    for (int k = first_run[u]; k < first_run[u + 1]; ++k) {
+      const Run& run = by_column[k];
+      const int a = std::max(0, run.begin - reach), b = std::min(H, run.end + reach);
+      const uint8_t* p = im.data.data() + static_cast<size_t>(a) * W + u;
+      for (int v = a; v < b; ++v, p += W) col[v] = *p;
       lobes.clear();
-      Lobes(col.data(), H, v, e, s, &lobes, &taken);
+      Lobes(col.data(), H, run.begin, run.end, s, &lobes, &taken);
       for (const Region& r : lobes)
         if (!gate || (r.centre >= (*gate)[u].first && r.centre <= (*gate)[u].second))
-          c.push_back(r);
-      v = e;
+          candidates.push_back(r);
     }
-    if (static_cast<int>(c.size()) > s.max_regions) {
+    if (static_cast<int>(candidates.size() - c0) > s.max_regions) {
       std::partial_sort(
-          c.begin(), c.begin() + s.max_regions, c.end(),
+          candidates.begin() + c0, candidates.begin() + c0 + s.max_regions, candidates.end(),
           [](const Region& a, const Region& b) { return a.peak_value > b.peak_value; });
-      c.resize(s.max_regions);
+      candidates.resize(c0 + s.max_regions);
     }
-    for (const Region& r : c) column_max[u] = std::max(column_max[u], r.peak_value);
+    for (size_t i = c0; i < candidates.size(); ++i)
+      column_max[u] = std::max(column_max[u], candidates[i].peak_value);
+    first_candidate[u + 1] = static_cast<int>(candidates.size());
     if (!any)
       ++d.empty;
-    else if (c.empty())
+    else if (candidates.size() == c0)
       ++d.gated;
   }
+  auto n_candidates = [&](int u) { return first_candidate[u + 1] - first_candidate[u]; };
   auto choose = [&](int u, const std::optional<double>& ref) -> const Region* {
     const Region* best = nullptr;
     double best_score = 0;
-    for (const Region& r : candidates[u]) {
+    for (int i = first_candidate[u]; i < first_candidate[u + 1]; ++i) {
+      const Region& r = candidates[i];
       const double sc = Score(r, column_max[u], s, ref);
       if (!best || sc > best_score) {
         best = &r;
@@ -319,9 +370,9 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
     if (const Region* r = choose(u, std::nullopt)) first[u] = r->centre;
   std::vector<double> near;
   for (int u = 0; u < W; ++u) {
-    if (candidates[u].empty()) continue;
+    if (n_candidates(u) == 0) continue;
     std::optional<double> ref;
-    if (s.continuity_columns > 0 && candidates[u].size() > 1) {
+    if (s.continuity_columns > 0 && n_candidates(u) > 1) {
       near.clear();
       for (int k = std::max(0, u - s.continuity_columns);
            k <= std::min(W - 1, u + s.continuity_columns); ++k)
