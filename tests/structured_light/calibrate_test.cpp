@@ -291,6 +291,7 @@ TEST(LaserPlane, FromTheStripeOnBoards) {
     off_target += s.off_target;
     views.push_back(s.points);
   }
+  std::printf("stripe points off the board: %d\n", off_target);
   EXPECT_GT(off_target, 500);  // the stripe on the wall beside the board, every view
   const sl::PlaneFit fit = sl::FitLaserPlane(views);
   const double angle = NormalAngleDeg(fit.abcd, kLaser);
