@@ -116,14 +116,14 @@ Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& q, Eigen::Matrix2d* J) co
 }
 
 std::optional<Eigen::Vector2d> Camera::Undistort(const Eigen::Vector2d& pixel,
-                                                 UndistortStatus* status,
-                                                 Eigen::Matrix2d* J) const {
+                                                 UndistortStatus* status, Eigen::Matrix2d* J,
+                                                 const Eigen::Vector2d* start) const {
   auto fail = [&](UndistortStatus s) -> std::optional<Eigen::Vector2d> {
     if (status) *status = s;
     return std::nullopt;
   };
   if (!pixel.allFinite()) return fail(UndistortStatus::kNotFinite);
-  Eigen::Vector2d q = Unproject(pixel);
+  Eigen::Vector2d q = start && start->allFinite() ? *start : Unproject(pixel);
   // Start inside the fold radius.
   const double rmax = fold_radius_;
   if (q.norm() >= rmax) q *= 0.5 * rmax / q.norm();

@@ -66,6 +66,9 @@ bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* er
   p.columns = image.width;
   p.empty = det.empty;
   p.gated = det.gated;
+  int prev_u = -2;
+  double prev_v = 0;
+  Eigen::Vector2d prev_ray(0, 0);
   for (int u = 0; u < image.width; ++u) {
     const StripeCentre& c = det.columns[u];
     if (!c.found) continue;
@@ -74,7 +77,16 @@ bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* er
       ++p.masked;
       continue;
     }
-    const auto sp = triangulator_.Triangulate(Eigen::Vector2d(u, c.row));
+    // The previous column's ray starts the undistortion (a pixel away: two or three Newton
+    // steps instead of five to eight).
+    const bool near = prev_u == u - 1 && std::abs(c.row - prev_v) < 4;
+    const auto sp =
+        triangulator_.Triangulate(Eigen::Vector2d(u, c.row), nullptr, near ? &prev_ray : nullptr);
+    if (sp) {
+      prev_u = u;
+      prev_v = c.row;
+      prev_ray = sp->ray;
+    }
     if (!sp || !sp->camera.allFinite() || !std::isfinite(sp->resolution_m)) {
       ++p.rejected;
       continue;

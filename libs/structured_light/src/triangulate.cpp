@@ -17,13 +17,14 @@ const char* ToString(PointStatus s) {
 }
 
 std::optional<StripePoint> Triangulator::Triangulate(const Eigen::Vector2d& pixel,
-                                                     PointStatus* status) const {
+                                                     PointStatus* status,
+                                                     const Eigen::Vector2d* start_ray) const {
   auto fail = [&](PointStatus s) -> std::optional<StripePoint> {
     if (status) *status = s;
     return std::nullopt;
   };
   Eigen::Matrix2d dq_dpx;
-  const auto q = camera_.Undistort(pixel, nullptr, &dq_dpx);
+  const auto q = camera_.Undistort(pixel, nullptr, &dq_dpx, start_ray);
   if (!q) return fail(PointStatus::kUndistortFailed);
   RayStatus rs;
   Eigen::Matrix<double, 3, 2> dX_dq;

@@ -64,9 +64,13 @@ class Camera {
   // Raw pixel -> normalised ray by Newton's method on Distort (damped so that it stays inside the
   // fold radius), converged when the step is below 1e-12 and the pixel residual below
   // `tolerance_px`. J, when given, is d(x, y)/d(u, v) at the solution (the inverse of Distort's).
+  // `start`, when given, is where the iteration starts instead of the undistorted-free guess K^-1
+  // pixel (e.g. the ray of a neighbouring pixel: fewer iterations, the same ray within the
+  // tolerance).
   std::optional<Eigen::Vector2d> Undistort(const Eigen::Vector2d& pixel,
                                            UndistortStatus* status = nullptr,
-                                           Eigen::Matrix2d* J = nullptr) const;
+                                           Eigen::Matrix2d* J = nullptr,
+                                           const Eigen::Vector2d* start = nullptr) const;
 
   // The pixel a ray would have without distortion (K applied to the ray), and its inverse.
   Eigen::Vector2d Project(const Eigen::Vector2d& ray) const;

@@ -41,8 +41,10 @@ class Triangulator {
   const LaserPlane& plane() const { return plane_; }
 
   // The point of a raw pixel, or nullopt with the reason in `status`.
+  // `start_ray`, when given, starts the undistortion there (Camera::Undistort).
   std::optional<StripePoint> Triangulate(const Eigen::Vector2d& raw_pixel,
-                                         PointStatus* status = nullptr) const;
+                                         PointStatus* status = nullptr,
+                                         const Eigen::Vector2d* start_ray = nullptr) const;
 
  private:
   Camera camera_;
