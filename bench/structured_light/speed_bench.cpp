@@ -4,6 +4,7 @@
 //   OpenCV    an OpenCV full-frame pipeline written plainly: remap with precomputed maps,
 //             filter2D with a 7x1 kernel to float, threshold, a column scan for the longest run
 //             (its centre row, no triangulation)
+//   DetectOnly  DetectStripe alone on the intensity image (the split of Fast)
 //   Argmax    a bare per-column argmax over the same frames (row-wise, so the compiler
 //             vectorises it)
 // each on one cache-resident frame (/1) and on 64 frames cycled (/64, 19.7 MB: beyond the
@@ -77,6 +78,20 @@ void Fast(benchmark::State& state) {
   state.counters["points_per_frame"] = static_cast<double>(points) / state.iterations();
 }
 
+// The split of Fast: DetectStripe alone on the intensity image (no copy, no triangulation).
+void DetectOnly(benchmark::State& state) {
+  const auto& frames = Frames();
+  const int n = static_cast<int>(state.range(0));
+  sl::DetectorSettings d;
+  d.expected_width_px = 3.5;
+  int i = 0;
+  for (auto _ : state) {
+    const sl::Detection det = sl::DetectStripe(frames[i], d);
+    benchmark::DoNotOptimize(det.columns.data());
+    i = (i + 1) % n;
+  }
+}
+
 void OpenCv(benchmark::State& state) {
   const auto& frames = Frames();
   const int n = static_cast<int>(state.range(0));
@@ -140,6 +155,7 @@ void Argmax(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(Fast)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
+BENCHMARK(DetectOnly)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(OpenCv)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(Argmax)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();
