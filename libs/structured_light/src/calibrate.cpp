@@ -219,6 +219,7 @@ StripeOnTarget StripePointsOnTarget(const Camera& camera, const IntensityImage& 
       if (b.x() < target.extent[0] || b.x() > target.extent[1] || b.y() < target.extent[2] ||
           b.y() > target.extent[3]) {
         ++out.off_target;
+        out.off_target_pixels.push_back(pixel);
         continue;
       }
     }

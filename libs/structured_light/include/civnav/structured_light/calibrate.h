@@ -91,11 +91,12 @@ TargetPlane BoardTarget(const BoardPose& pose, const BoardSpec& board, double ma
 TargetPlane FlatTarget(double distance_m);
 
 struct StripeOnTarget {
-  std::vector<Eigen::Vector3d> points;  // camera frame, metres
-  std::vector<Eigen::Vector2d> pixels;  // their raw stripe centres
-  int columns = 0, found = 0;           // image columns, columns with a centre
-  int off_target = 0;                   // outside the board's extent
-  int no_ray = 0;                       // undistortion failed, or the ray misses the plane
+  std::vector<Eigen::Vector3d> points;             // camera frame, metres
+  std::vector<Eigen::Vector2d> pixels;             // their raw stripe centres
+  int columns = 0, found = 0;                      // image columns, columns with a centre
+  int off_target = 0;                              // outside the board's extent
+  std::vector<Eigen::Vector2d> off_target_pixels;  // their raw stripe centres
+  int no_ray = 0;  // undistortion failed, or the ray misses the plane
 };
 // The stripe intensity of one view: the stripe image's (by `colour`), minus the board image's
 // when `board_image` is given (same size and format; the laser-off view of the same pose),
