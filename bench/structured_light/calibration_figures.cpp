@@ -36,21 +36,12 @@ int main(int argc, char** argv) {
   std::vector<std::vector<Eigen::Vector2d>> corners;
   unsigned seed = 7;
   for (const P& p : ps) {
-    sl::testing::Scene s;
-    s.board = b;
-    const double y = -(laser[0] * p.x + laser[2] * p.z + laser[3]) / laser[1];
-    s.pose = sl::testing::PoseFacing(b, {p.x, y, p.z}, p.rx, p.ry, p.rz);
-    s.seed = seed++;
-    const auto off = sl::testing::RenderScene(rays, s);
-    s.laser = laser;
-    if (p.reflection) {
-      const double a = 19 * M_PI / 180;
-      s.reflection = Eigen::Vector4d(0.05, std::cos(a), -std::sin(a), 0.08);
-      s.reflection_x1 = 0.5 * b.Extent()[1];
-      s.reflection_amplitude = 200;
-    }
-    s.seed = seed++;
-    const auto on = sl::testing::RenderScene(rays, s);
+    const auto pair = sl::testing::RenderLaserPair(
+        rays, b, sl::testing::PoseOnPlane(b, laser, p.x, p.z, p.rx, p.ry, p.rz), laser, seed,
+        p.reflection);
+    seed += 2;
+    const sl::IntensityImage& off = pair.board;
+    const sl::IntensityImage& on = pair.stripe;
     const auto pts = sl::DetectBoard(sl::testing::View(off), b);
     if (!pts) return 1;
     const auto pose = sl::EstimateBoardPose(cam, b, *pts);

@@ -71,6 +71,14 @@ inline BoardPose PoseFacing(const BoardSpec& b, const Eigen::Vector3d& centre, d
   return p;
 }
 
+// A board facing the camera whose centre lies on `plane` at (x, ., z): the plane's stripe
+// crosses the board's middle.
+inline BoardPose PoseOnPlane(const BoardSpec& b, const Eigen::Vector4d& plane, double x, double z,
+                             double rx_deg, double ry_deg, double rz_deg) {
+  const double y = -(plane[0] * x + plane[2] * z + plane[3]) / plane[1];
+  return PoseFacing(b, {x, y, z}, rx_deg, ry_deg, rz_deg);
+}
+
 struct Scene {
   BoardSpec board;
   std::optional<BoardPose> pose;  // no board: the wall fills the view
@@ -87,6 +95,16 @@ struct Scene {
   double noise_sigma = 2;
   unsigned seed = 1;
 };
+
+// The reflection of the calibration tests and figure: the laser's plane (0.05, cos a, -sin a,
+// 0.08) turned to a = 19 deg, bright (200), lit over the left half of the board.
+inline void AddReflection(Scene* s) {
+  const double a = 19 * M_PI / 180;
+  s->reflection = Eigen::Vector4d(0.05, std::cos(a), -std::sin(a), 0.08);
+  s->reflection_x0 = 0;
+  s->reflection_x1 = 0.5 * s->board.Extent()[1];
+  s->reflection_amplitude = 200;
+}
 
 // The pattern's reflectance at board point (x, y): 1 white, 0 black; nullopt off the board. The
 // edges are anti-aliased over a sample's footprint `w` (metres on the board): the reflectance
@@ -216,6 +234,26 @@ inline IntensityImage RenderScene(const RayMap& rays, const Scene& s) {
     im.data[i] = static_cast<uint8_t>(
         std::clamp(std::lround(clean[i] + s.noise_sigma * noise(rng)), 0L, 255L));
   return im;
+}
+
+// One laser-calibration pose: the board image (laser off, noise seed `seed`) and the stripe
+// image (laser on, seed + 1; with the reflection of AddReflection when asked).
+struct LaserPair {
+  IntensityImage board, stripe;
+};
+inline LaserPair RenderLaserPair(const RayMap& rays, const BoardSpec& b, const BoardPose& pose,
+                                 const Eigen::Vector4d& laser, unsigned seed, bool reflection) {
+  Scene s;
+  s.board = b;
+  s.pose = pose;
+  s.seed = seed;
+  LaserPair out;
+  out.board = RenderScene(rays, s);
+  s.laser = laser;
+  if (reflection) AddReflection(&s);
+  s.seed = seed + 1;
+  out.stripe = RenderScene(rays, s);
+  return out;
 }
 
 inline ImageView View(const IntensityImage& im) {

@@ -212,12 +212,6 @@ double NormalAngleDeg(const Eigen::Vector4d& a, const Eigen::Vector4d& b) {
 // Signed offset D of the plane normalised with D >= 0.
 double Offset(const Eigen::Vector4d& p) { return std::abs(p[3]) / p.head<3>().norm(); }
 
-// The board centre on the stripe's line at depth z: the laser plane at x = 0.
-Eigen::Vector3d OnStripe(double x, double z) {
-  const double y = -(kLaser[0] * x + kLaser[2] * z + kLaser[3]) / kLaser[1];
-  return {x, y, z};
-}
-
 struct LaserViews {
   std::vector<sl::IntensityImage> board, stripe;
   std::vector<sl::BoardPose> poses;
@@ -238,23 +232,12 @@ LaserViews RenderLaserViews(const sl::BoardSpec& b) {
   unsigned seed = 100;
   int k = 0;
   for (const P& p : ps) {
-    sl::testing::Scene s;
-    s.board = b;
-    s.pose = sl::testing::PoseFacing(b, OnStripe(p.x, p.z), p.rx, p.ry, p.rz);
-    s.seed = seed++;
-    out.board.push_back(RenderScene(Rays(), s));
-    s.laser = kLaser;
-    if (k == 1 || k == 3) {
-      // A reflection: the laser's plane turned by 4 deg about the camera x axis.
-      const double a = 19 * M_PI / 180;
-      s.reflection = Eigen::Vector4d(0.05, std::cos(a), -std::sin(a), 0.08);
-      s.reflection_x0 = 0;
-      s.reflection_x1 = 0.5 * b.Extent()[1];
-      s.reflection_amplitude = 200;
-    }
-    s.seed = seed++;
-    out.stripe.push_back(RenderScene(Rays(), s));
-    out.poses.push_back(*s.pose);
+    const auto pose = sl::testing::PoseOnPlane(b, kLaser, p.x, p.z, p.rx, p.ry, p.rz);
+    auto pair = sl::testing::RenderLaserPair(Rays(), b, pose, kLaser, seed, k == 1 || k == 3);
+    seed += 2;
+    out.board.push_back(std::move(pair.board));
+    out.stripe.push_back(std::move(pair.stripe));
+    out.poses.push_back(pose);
     ++k;
   }
   return out;

@@ -157,17 +157,14 @@ TEST(SlCalibrate, LaserFromRenderedBoardsAndFlatTargetEndToEnd) {
   unsigned seed = 50;
   int k = 0;
   for (const P& p : ps) {
-    sl::testing::Scene s;
-    s.board = b;
-    const double y = -(laser[0] * p.x + laser[2] * p.z + laser[3]) / laser[1];
-    s.pose = sl::testing::PoseFacing(b, {p.x, y, p.z}, p.rx, p.ry, p.rz);
-    s.seed = seed++;
+    const auto pair = sl::testing::RenderLaserPair(
+        Rays(), b, sl::testing::PoseOnPlane(b, laser, p.x, p.z, p.rx, p.ry, p.rz), laser, seed,
+        false);
+    seed += 2;
     const fs::path bp = dir / ("board" + std::to_string(k) + ".png");
-    WritePng(RenderScene(Rays(), s), bp);
-    s.laser = laser;
-    s.seed = seed++;
+    WritePng(pair.board, bp);
     const fs::path sp = dir / ("stripe" + std::to_string(k) + ".png");
-    WritePng(RenderScene(Rays(), s), sp);
+    WritePng(pair.stripe, sp);
     boards += " " + Quote(bp);
     stripes += " " + Quote(sp);
     ++k;
