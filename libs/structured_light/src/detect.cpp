@@ -285,6 +285,16 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
     const uint8_t* ir = in_run.data();
     for (int u = 0; u < W; ++u) ch[u] = static_cast<uint8_t>((row[u] > t8) ^ ir[u]);
     for (int u0 = 0; u0 < W; u0 += 8) {
+      // Most of a row has no change: skip 64 columns at a time.
+      if ((u0 & 63) == 0 && u0 + 64 <= Wp) {
+        uint64_t block[8];
+        std::memcpy(block, ch + u0, 64);
+        if (!(block[0] | block[1] | block[2] | block[3] | block[4] | block[5] | block[6] |
+              block[7])) {
+          u0 += 56;
+          continue;
+        }
+      }
       uint64_t w;
       std::memcpy(&w, ch + u0, 8);
       while (w) {
