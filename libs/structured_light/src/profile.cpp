@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -67,11 +68,25 @@ bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* er
   p.columns = image.width;
   p.empty = det.empty;
   p.gated = det.gated;
+  int prev_u = -2;
+  double prev_v = 0;
+  Eigen::Vector2d prev_ray(0, 0);
   for (int u = 0; u < image.width; ++u) {
     const StripeCentre& c = det.columns[u];
     if (!c.found) continue;
+    // The previous column's ray starts the undistortion (a pixel away: two or three Newton
+    // steps instead of five to eight).
+    const bool near = prev_u == u - 1 && std::abs(c.row - prev_v) < 4;
     ProfilePoint q;
-    if (!MakePoint(image.width, image.height, Eigen::Vector2d(u, c.row), &p, &q)) continue;
+    Eigen::Vector2d ray;
+    const bool made = MakePoint(image.width, image.height, Eigen::Vector2d(u, c.row), &p, &q,
+                                near ? &prev_ray : nullptr, &ray);
+    if (ray.allFinite()) {
+      prev_u = u;
+      prev_v = c.row;
+      prev_ray = ray;
+    }
+    if (!made) continue;
     q.peak_contrast = c.peak_contrast;
     q.width_px = c.width_px;
     q.flags = c.saturated ? kSaturated : 0u;
@@ -82,7 +97,9 @@ bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* er
 }
 
 bool ProfileBuilder::MakePoint(int width, int height, const Eigen::Vector2d& raw, Profile* p,
-                               ProfilePoint* q) {
+                               ProfilePoint* q, const Eigen::Vector2d* start_ray,
+                               Eigen::Vector2d* ray) {
+  if (ray != nullptr) ray->setConstant(std::numeric_limits<double>::quiet_NaN());
   if (!raw.allFinite()) {
     ++p->masked;
     return false;
@@ -93,7 +110,8 @@ bool ProfileBuilder::MakePoint(int width, int height, const Eigen::Vector2d& raw
     ++p->masked;
     return false;
   }
-  const auto sp = triangulator_.Triangulate(raw);
+  const auto sp = triangulator_.Triangulate(raw, nullptr, start_ray);
+  if (sp && ray != nullptr) *ray = sp->ray;
   if (!sp || !sp->camera.allFinite() || !std::isfinite(sp->resolution_m)) {
     ++p->rejected;
     return false;

@@ -81,7 +81,10 @@ class ProfileBuilder {
  private:
   void Prepare();
   // The point of a raw stripe centre, or the count it goes to (false).
-  bool MakePoint(int width, int height, const Eigen::Vector2d& raw, Profile* p, ProfilePoint* q);
+  // `start_ray` (optional) starts the undistortion; `ray` (optional) receives the undistorted ray,
+  // NaN when there is none.
+  bool MakePoint(int width, int height, const Eigen::Vector2d& raw, Profile* p, ProfilePoint* q,
+                 const Eigen::Vector2d* start_ray = nullptr, Eigen::Vector2d* ray = nullptr);
   Triangulator triangulator_;
   ProfileSettings settings_;
   ValidityMask mask_;
