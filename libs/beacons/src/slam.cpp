@@ -515,6 +515,21 @@ std::vector<Pose2> BeaconSlam::BestPath() const {
 
 Pose2 BeaconSlam::BestPose() const { return particles_->m_particles[particles_->Best()].d->pose; }
 
+std::array<double, 9> BeaconSlam::PoseCovariance() const {
+  const Pose2 best = BestPose();
+  const std::vector<double> w = Weights();
+  std::array<double, 9> c{};
+  for (size_t i = 0; i < w.size(); ++i) {
+    const Pose2& p = particles_->m_particles[i].d->pose;
+    const double d[3] = {p.x - best.x, p.y - best.y,
+                         std::remainder(p.theta - best.theta, 2.0 * M_PI)};
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < 3; ++k) c[3 * r + k] += w[i] * d[r] * d[k];
+    }
+  }
+  return c;
+}
+
 RangeCalibration BeaconSlam::MeanCalibration() const {
   const std::vector<double> w = Weights();
   RangeCalibration c{0.0, 0.0};

@@ -16,6 +16,7 @@
 // odometry jumps are counted in Counters and skipped, never asserted on.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -92,6 +93,9 @@ class BeaconSlam {
   std::vector<Pose2> BestPath() const;
   const std::vector<int64_t>& PathTimes() const { return path_utime_; }
   Pose2 BestPose() const;
+  /// Weighted covariance (row-major 3x3, order x y theta) of the particles' current poses about
+  /// BestPose(), headings wrapped about its heading.
+  std::array<double, 9> PoseCovariance() const;
   /// Weighted mean of the particles' range calibration and heading bias.
   RangeCalibration MeanCalibration() const;
   double MeanHeadingBias() const;

@@ -1,0 +1,31 @@
+// beacon-slam: range-only FastSLAM of ID'd beacons and the robot path (libs/beacons,
+// docs/beacons.md): odometry and the robot radio's ranges in; the robot pose and the beacon map
+// out as the filter runs, and the final map, path and an MRPT beacon map as result files.
+#include "beacon_node.h"
+
+int main(int argc, char** argv) {
+  const civnav::runtime::ProgramSpec spec{
+      "beacon-slam",
+      "Range-only FastSLAM (a Rao-Blackwellized particle filter on MRPT's CParticleFilter):\n"
+      "estimates the robot path and every ID'd beacon from odometry increments and the ranges of\n"
+      "the robot's radio (tag_id -1); new beacons are trilaterated from the ranges gathered while\n"
+      "the robot moves, mirror ambiguities kept until the data decides; range scale, bias and an\n"
+      "odometry heading bias are estimated online. The first odometry message sets the start pose\n"
+      "(its integrated pose). Ranges of people's tags are counted (tag_range), not used yet.\n"
+      "It never reads GT_* channels. With --results DIR it writes beacons.csv, path.tum (TUM, the\n"
+      "final best path, one pose per odometry step), map.png and beacons.mrpt (an\n"
+      "mrpt::maps::CBeaconMap, serialized).",
+      {{"odometry", "CIVNAV_ODOMETRY", "in: odometry_t"},
+       {"ranges", "CIVNAV_BEACON_RANGES", "in: beacon_ranges_t (tag_id -1: the robot's radio)"},
+       {"pose", "CIVNAV_ROBOT_POSE", "out: pose2d_t (id -1), after each odometry step"},
+       {"map", "CIVNAV_BEACON_MAP",
+        "out: beacon_map_t, the initialised beacons after each range "
+        "update"}},
+      true,
+      {{"--seed", "N", "random seed of the particle filter", "particles", "seed"},
+       {"--particles", "N", "particle count", "particles", "count"}}};
+  return civnav::runtime::Main(
+      argc, argv, spec, [](const civnav::Config& config, const civnav::runtime::Options& options) {
+        return std::make_unique<civnav::apps::BeaconSlamNode>(config, options);
+      });
+}
