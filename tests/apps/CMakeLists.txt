@@ -9,9 +9,10 @@ function(civnav_add_program_test name)
     EVAL_EXE="$<TARGET_FILE:civnav-eval>"
     IMPORT_EXE="$<TARGET_FILE:civnav-import>"
     CORNERS_EXE="$<TARGET_FILE:corner-extractor>"
-    STRIPE_EXE="$<TARGET_FILE:stripe-to-scan>")
+    STRIPE_EXE="$<TARGET_FILE:stripe-to-scan>"
+    BEACON_SLAM_EXE="$<TARGET_FILE:beacon-slam>")
   add_dependencies(${name} displacement-estimator civnav-sim civnav-eval civnav-import
-    corner-extractor stripe-to-scan)
+    corner-extractor stripe-to-scan beacon-slam)
 endfunction()
 
 # Integration tests of the programs through file:// LCM logs (and a UDP multicast smoke test in a
@@ -39,3 +40,9 @@ civnav_add_program_test(beacon_import_test SOURCES beacon_import_test.cpp
   DEPS civnav::runtime civnav::lcmtypes mrpt::obs mrpt::io)
 target_compile_definitions(beacon_import_test PRIVATE EXPORT_EXE="$<TARGET_FILE:civnav-export>")
 add_dependencies(beacon_import_test civnav-export)
+
+# beacon-slam end to end: simulated logs scored against their ground truth, GT_* channels
+# removed, bad input, --seed/--particles, and Plaza 1 through civnav-import (when present).
+find_package(mrpt-maps REQUIRED)
+civnav_add_program_test(beacon_slam_programs_test SOURCES beacon_slam_test.cpp
+  DEPS civnav::runtime civnav::lcmtypes mrpt::maps mrpt::io)

@@ -1,0 +1,460 @@
+// beacon-slam end to end through file:// logs: a simulated log scored against its ground truth,
+// GT_* channels never read, bad input counted without a NaN published, seeds and particle count
+// from the command line, and CMU Plaza 1 by reference (skipped with a reason when absent).
+#include <lcm/lcm-cpp.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <mrpt/io/CFileInputStream.h>
+#include <mrpt/maps/CBeaconMap.h>
+#include <mrpt/serialization/CArchive.h>
+#include <civnav/beacon_map_t.hpp>
+#include <civnav/beacon_ranges_t.hpp>
+#include <civnav/odometry_t.hpp>
+#include <civnav/pose2d_t.hpp>
+
+#include "apps_test_util.h"
+#include "civnav/runtime/validate.h"
+
+namespace civnav {
+namespace {
+
+using apps_test::Dir;
+using apps_test::ReadText;
+using apps_test::RunCmd;
+using apps_test::WriteText;
+
+struct Event {
+  int64_t timestamp;
+  std::string channel;
+  std::vector<uint8_t> data;
+};
+
+std::vector<Event> ReadEvents(const std::string& path) {
+  std::vector<Event> out;
+  lcm::LogFile log(path, "r");
+  EXPECT_TRUE(log.good()) << path;
+  if (!log.good()) return out;
+  for (const lcm::LogEvent* e = log.readNextEvent(); e; e = log.readNextEvent()) {
+    const auto* p = static_cast<const uint8_t*>(e->data);
+    out.push_back({e->timestamp, e->channel, std::vector<uint8_t>(p, p + e->datalen)});
+  }
+  return out;
+}
+
+// Every message on `channel`, decoded exactly and valid (so finite).
+template <class T>
+std::vector<T> Messages(const std::vector<Event>& events, const std::string& channel) {
+  std::vector<T> out;
+  for (const Event& e : events) {
+    if (e.channel != channel) continue;
+    T m;
+    EXPECT_EQ(m.decode(e.data.data(), 0, static_cast<int>(e.data.size())),
+              static_cast<int>(e.data.size()));
+    EXPECT_EQ(runtime::Validate(m), "") << channel;
+    out.push_back(m);
+  }
+  return out;
+}
+
+template <class T>
+void Write(lcm::LogFile* log, const std::string& channel, const T& m) {
+  std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  lcm::LogEvent e{};
+  e.timestamp = m.utime;
+  e.channel = channel;
+  e.datalen = static_cast<int32_t>(buf.size());
+  e.data = buf.data();
+  log->writeEvent(&e);
+}
+
+std::string Url(const std::string& path, const std::string& query) {
+  return "'file://" + path + "?" + query + "'";
+}
+
+// Runs beacon-slam; returns its exit status, *out its output.
+int RunSlam(const std::string& config, const std::string& in, const std::string& out_log,
+            const std::string& results, const std::string& extra, std::string* out) {
+  return RunCmd(std::string(BEACON_SLAM_EXE) + " --config " + config + " --in " +
+                    Url(in, "speed=0") + " --out " + Url(out_log, "mode=w") +
+                    (results.empty() ? "" : " --results " + results) + " " + extra,
+                out);
+}
+
+struct Row {
+  int id;
+  double x, y, z, sxx, sxy, syy;
+  std::string state;
+};
+
+std::vector<Row> ReadBeaconsCsv(const std::string& path) {
+  std::istringstream in(ReadText(path));
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("id,x,y,z,sxx,sxy,syy,state", 0), 0u) << line;
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    Row r{};
+    char state[64] = {0};
+    EXPECT_EQ(std::sscanf(line.c_str(), "%d,%lf,%lf,%lf,%lf,%lf,%lf,%63[a-z]", &r.id, &r.x, &r.y,
+                          &r.z, &r.sxx, &r.sxy, &r.syy, state),
+              8)
+        << line;
+    r.state = state;
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+struct Xy {
+  double x, y;
+};
+
+// Rigid 2D fit of est onto truth (least squares); RMS and max of the residuals, before and after.
+struct Errors {
+  double rms = 0, max = 0, rms_se2 = 0, max_se2 = 0;
+};
+
+Errors Score(const std::vector<Xy>& est, const std::vector<Xy>& truth) {
+  Errors e;
+  const size_t n = est.size();
+  if (n == 0) return e;
+  Xy pc{0, 0}, qc{0, 0};
+  for (size_t i = 0; i < n; ++i) {
+    pc.x += est[i].x / n;
+    pc.y += est[i].y / n;
+    qc.x += truth[i].x / n;
+    qc.y += truth[i].y / n;
+  }
+  double s = 0, c = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double px = est[i].x - pc.x, py = est[i].y - pc.y;
+    const double qx = truth[i].x - qc.x, qy = truth[i].y - qc.y;
+    s += px * qy - py * qx;
+    c += px * qx + py * qy;
+  }
+  const double a = std::atan2(s, c);
+  for (size_t i = 0; i < n; ++i) {
+    const double d = std::hypot(est[i].x - truth[i].x, est[i].y - truth[i].y);
+    const double px = est[i].x - pc.x, py = est[i].y - pc.y;
+    const double fx = qc.x + std::cos(a) * px - std::sin(a) * py;
+    const double fy = qc.y + std::sin(a) * px + std::cos(a) * py;
+    const double f = std::hypot(fx - truth[i].x, fy - truth[i].y);
+    e.rms += d * d / n;
+    e.rms_se2 += f * f / n;
+    e.max = std::max(e.max, d);
+    e.max_se2 = std::max(e.max_se2, f);
+  }
+  e.rms = std::sqrt(e.rms);
+  e.rms_se2 = std::sqrt(e.rms_se2);
+  return e;
+}
+
+// The beacons of beacons.csv against GT_BEACONS of the input log: every ID present, finite.
+Errors ScoreBeacons(const std::vector<Row>& rows, const beacon_map_t& truth) {
+  std::map<int, Row> by_id;
+  for (const Row& r : rows) by_id[r.id] = r;
+  std::vector<Xy> est, gt;
+  for (const beacon_t& b : truth.beacons) {
+    const auto it = by_id.find(b.id);
+    EXPECT_NE(it, by_id.end()) << "beacon " << b.id << " missing";
+    if (it == by_id.end()) continue;
+    EXPECT_TRUE(std::isfinite(it->second.x) && std::isfinite(it->second.y)) << b.id;
+    est.push_back({it->second.x, it->second.y});
+    gt.push_back({b.x_m, b.y_m});
+    std::printf("  beacon %d: estimate (%.2f, %.2f) %s, truth (%.2f, %.2f)\n", b.id, it->second.x,
+                it->second.y, it->second.state.c_str(), b.x_m, b.y_m);
+  }
+  return Score(est, gt);
+}
+
+// path.tum against GT_POSE: each truth pose with the path pose nearest in time.
+Errors ScorePath(const std::string& tum, const std::vector<pose2d_t>& truth, size_t* rows) {
+  std::istringstream in(ReadText(tum));
+  std::vector<double> t;
+  std::vector<Xy> p;
+  std::string line;
+  while (std::getline(in, line)) {
+    double v[8];
+    EXPECT_EQ(std::sscanf(line.c_str(), "%lf %lf %lf %lf %lf %lf %lf %lf", &v[0], &v[1], &v[2],
+                          &v[3], &v[4], &v[5], &v[6], &v[7]),
+              8)
+        << line;
+    for (double x : v) EXPECT_TRUE(std::isfinite(x)) << line;
+    EXPECT_NEAR(v[6] * v[6] + v[7] * v[7], 1.0, 1e-9) << line;
+    if (!t.empty()) EXPECT_GE(v[0], t.back()) << line;
+    t.push_back(v[0]);
+    p.push_back({v[1], v[2]});
+  }
+  *rows = t.size();
+  std::vector<Xy> est, gt;
+  for (const pose2d_t& g : truth) {
+    const double tg = 1e-6 * static_cast<double>(g.utime);
+    auto it = std::lower_bound(t.begin(), t.end(), tg);
+    if (it == t.end()) --it;
+    if (it != t.begin() && std::fabs(*(it - 1) - tg) < std::fabs(*it - tg)) --it;
+    est.push_back(p[static_cast<size_t>(it - t.begin())]);
+    gt.push_back({g.x_m, g.y_m});
+  }
+  return Score(est, gt);
+}
+
+std::string Field(const std::string& out, const std::string& key) {
+  const size_t at = out.find(key + "=");
+  if (at == std::string::npos) return "";
+  const size_t from = at + key.size() + 1;
+  return out.substr(from, out.find_first_of(", \n", from) - from);
+}
+
+size_t CountBeaconsInMrptFile(const std::string& path) {
+  mrpt::maps::CBeaconMap map;
+  mrpt::io::CFileInputStream f(path);
+  auto arch = mrpt::serialization::archiveFrom(f);
+  arch >> map;
+  return map.size();
+}
+
+const std::string kShipped = std::string(CIVNAV_SOURCE_DIR) + "/config/beacon_slam.ini";
+
+// The shipped config with the simulator's instantaneous 90-degree turns (one 0.2 s odometry step)
+// allowed: [motion] max_step_rad = 3.2 instead of 1.5.
+std::string SimConfig(const Dir& d) {
+  std::string text = ReadText(kShipped);
+  const size_t at = text.find("max_step_rad = 1.5");
+  EXPECT_NE(at, std::string::npos);
+  text.replace(at, 18, "max_step_rad = 3.2");
+  WriteText(d / "sim.ini", text);
+  return d / "sim.ini";
+}
+
+std::string Simulate(const Dir& d, const std::string& scenario) {
+  std::string out;
+  EXPECT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + std::string(CIVNAV_SOURCE_DIR) +
+                       "/config/" + scenario + " --out " + Url(d / "sim.lcmlog", "mode=w"),
+                   &out),
+            0)
+      << out;
+  return d / "sim.lcmlog";
+}
+
+// A scenario and the bounds asserted on it: beacons after SE(2) (RMS, max; < 0: not asserted)
+// and the path ATE after SE(2).
+struct Scenario {
+  const char* file;
+  double beacon_rms_m, beacon_max_m, path_ate_m;
+  bool tags;
+};
+
+class SimulatedLog : public ::testing::TestWithParam<Scenario> {};
+
+TEST_P(SimulatedLog, EveryBeaconMappedAndOnePosePerOdometryStep) {
+  Dir d("bslam_sim");
+  const Scenario& sc = GetParam();
+  const std::string log = Simulate(d, sc.file);
+  std::string out;
+  ASSERT_EQ(RunSlam(SimConfig(d), log, d / "out.lcmlog", d / "res", "", &out), 0) << out;
+  const auto in = ReadEvents(log);
+  const auto truth = Messages<beacon_map_t>(in, "GT_BEACONS");
+  ASSERT_EQ(truth.size(), 1u);
+  const auto odometry = Messages<odometry_t>(in, "CIVNAV_ODOMETRY");
+  const std::vector<Row> rows = ReadBeaconsCsv(d / "res/beacons.csv");
+  EXPECT_EQ(rows.size(), truth[0].beacons.size());
+  for (const Row& r : rows) EXPECT_NE(r.state, "gathering") << r.id;
+  const Errors b = ScoreBeacons(rows, truth[0]);
+  size_t path_rows = 0;
+  const Errors p = ScorePath(d / "res/path.tum", Messages<pose2d_t>(in, "GT_POSE"), &path_rows);
+  EXPECT_EQ(path_rows, odometry.size());
+  std::printf(
+      "%s: beacons RMS %.3f max %.3f m (truth frame), %.3f / %.3f after SE(2); path "
+      "ATE %.3f / %.3f m; %s\n",
+      sc.file, b.rms, b.max, b.rms_se2, b.max_se2, p.rms, p.rms_se2, out.c_str());
+  // The bounds this filter meets on the scenario with margin (measured: docs/beacons.md).
+  if (sc.beacon_rms_m > 0) {
+    EXPECT_LT(b.rms_se2, sc.beacon_rms_m);
+    EXPECT_LT(b.max_se2, sc.beacon_max_m);
+  }
+  EXPECT_LT(p.rms_se2, sc.path_ate_m);
+  EXPECT_EQ(Field(out, "beacons"), std::to_string(truth[0].beacons.size()));
+  EXPECT_FALSE(Field(out, "filter_cpu_s").empty()) << out;
+  EXPECT_FALSE(Field(out, "resamplings").empty()) << out;
+  EXPECT_EQ(out.find("tag_range") != std::string::npos, sc.tags) << out;
+  // Published as it runs: one pose per odometry step, maps after range updates, all valid.
+  const auto events = ReadEvents(d / "out.lcmlog");
+  EXPECT_EQ(Messages<pose2d_t>(events, "CIVNAV_ROBOT_POSE").size(), odometry.size());
+  const auto maps = Messages<beacon_map_t>(events, "CIVNAV_BEACON_MAP");
+  ASSERT_FALSE(maps.empty());
+  EXPECT_EQ(maps.back().beacons.size(), truth[0].beacons.size());
+  EXPECT_EQ(CountBeaconsInMrptFile(d / "res/beacons.mrpt"), truth[0].beacons.size());
+  EXPECT_TRUE(std::filesystem::file_size(d / "res/map.png") > 1000);
+}
+
+INSTANTIATE_TEST_SUITE_P(BeaconSlamProgram, SimulatedLog,
+                         // walkers: beacons 0, 4 and 14 converge on their mirror images
+                         // about the first lane (docs/beacons.md), so no beacon bound yet.
+                         ::testing::Values(Scenario{"beacons_plaza_like.ini", 0.5, 1.0, 0.6, false},
+                                           Scenario{"beacons_walkers.ini", -1, -1, 0.6, true}));
+
+TEST(BeaconSlamProgram, GroundTruthChannelsRemovedGiveIdenticalOutputs) {
+  Dir d("bslam_gt");
+  const std::string log = Simulate(d, "beacons_plaza_like.ini");
+  {
+    lcm::LogFile in(log, "r"), out(d / "nogt.lcmlog", "w");
+    ASSERT_TRUE(in.good() && out.good());
+    int removed = 0;
+    for (const lcm::LogEvent* e = in.readNextEvent(); e; e = in.readNextEvent()) {
+      if (e->channel.rfind("GT_", 0) == 0) {
+        ++removed;
+        continue;
+      }
+      lcm::LogEvent copy = *e;
+      out.writeEvent(&copy);
+    }
+    ASSERT_GT(removed, 0);
+  }
+  const std::string cfg = SimConfig(d);
+  std::string out_a, out_b;
+  ASSERT_EQ(RunSlam(cfg, log, d / "a.lcmlog", d / "a", "", &out_a), 0) << out_a;
+  ASSERT_EQ(RunSlam(cfg, d / "nogt.lcmlog", d / "b.lcmlog", d / "b", "", &out_b), 0) << out_b;
+  const std::string a_log = ReadText(d / "a.lcmlog");
+  EXPECT_GT(a_log.size(), 1000u);
+  EXPECT_EQ(a_log, ReadText(d / "b.lcmlog"));
+  for (const char* f : {"beacons.csv", "path.tum", "beacons.mrpt"}) {
+    EXPECT_EQ(ReadText(d / (std::string("a/") + f)), ReadText(d / (std::string("b/") + f))) << f;
+  }
+}
+
+TEST(BeaconSlamProgram, SeedAndParticlesFromTheCommandLine) {
+  Dir d("bslam_seed");
+  const std::string log = Simulate(d, "beacons_plaza_like.ini");
+  const std::string cfg = SimConfig(d);
+  std::string out;
+  ASSERT_EQ(RunSlam(cfg, log, d / "a.lcmlog", d / "a", "--seed 3 --particles 50", &out), 0) << out;
+  EXPECT_EQ(Field(out, "particles"), "50") << out;
+  ASSERT_EQ(RunSlam(cfg, log, d / "b.lcmlog", d / "b", "--seed 3 --particles 50", &out), 0) << out;
+  ASSERT_EQ(RunSlam(cfg, log, d / "c.lcmlog", d / "c", "--seed 4 --particles 50", &out), 0) << out;
+  EXPECT_EQ(ReadText(d / "a/path.tum"), ReadText(d / "b/path.tum"));
+  EXPECT_NE(ReadText(d / "a/path.tum"), ReadText(d / "c/path.tum"));
+  EXPECT_NE(ReadText(d / "c/provenance.ini").find("seed = 4"), std::string::npos);
+  ASSERT_EQ(RunCmd(std::string(BEACON_SLAM_EXE) + " --help", &out), 0);
+  EXPECT_NE(out.find("--seed N"), std::string::npos) << out;
+  EXPECT_NE(out.find("--particles N"), std::string::npos) << out;
+  EXPECT_EQ(RunSlam(cfg, log, d / "e.lcmlog", "", "--particles 0", &out), 2) << out;
+}
+
+// A log written here: a straight drive with ranges, and every kind of bad input among them.
+TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
+  Dir d("bslam_bad");
+  {
+    lcm::LogFile log(d / "bad.lcmlog", "w");
+    beacon_ranges_t early{};
+    early.utime = 500000;
+    early.tag_id = -1;
+    early.ranges = {{1, 5.0, 0.0}};
+    early.n_ranges = 1;
+    Write(&log, "CIVNAV_BEACON_RANGES", early);  // before the first odometry
+    double x = 0;
+    const double bx[2] = {10, 20}, by[2] = {5, -6};
+    for (int k = 0; k <= 200; ++k) {
+      odometry_t o{};
+      o.utime = 1000000 + k * 100000;
+      o.dx_m = k == 0 ? 0.0 : 0.1;
+      x += o.dx_m;
+      o.x_m = x;
+      if (k == 120) {
+        o.dx_m = 100;  // a jump
+      }
+      Write(&log, "CIVNAV_ODOMETRY", o);
+      if (k % 2 == 1) {
+        beacon_ranges_t r{};
+        r.utime = o.utime;
+        r.tag_id = -1;
+        for (int b = 0; b < 2; ++b) {
+          r.ranges.push_back({b + 1, std::hypot(x - bx[b], by[b]), 0.0});
+        }
+        if (k == 51) r.ranges[0].range_m = std::nan("");   // rejected: nan
+        if (k == 53) r.ranges[0].range_m = -1.0;           // rejected: value
+        if (k == 55) r.ranges.push_back({7, 500.0, 0.0});  // too long: counted
+        if (k == 57) r.utime -= 150000;                    // older than the odometry
+        r.n_ranges = static_cast<int16_t>(r.ranges.size());
+        Write(&log, "CIVNAV_BEACON_RANGES", r);
+      }
+      if (k == 61) {
+        beacon_ranges_t t{};
+        t.utime = o.utime;
+        t.tag_id = 4;
+        t.ranges = {{1, 3.0, 0.0}, {2, 4.0, 0.0}};
+        t.n_ranges = 2;
+        Write(&log, "CIVNAV_BEACON_RANGES", t);
+      }
+    }
+  }
+  std::string out;
+  ASSERT_EQ(RunSlam(kShipped, d / "bad.lcmlog", d / "out.lcmlog", d / "res", "", &out), 0) << out;
+  for (const char* kind : {"before_odometry 1", "nan 1", "value 1", "out_of_order 1",
+                           "odometry_jump 1", "bad_range 1", "tag_range 2"}) {
+    EXPECT_NE(out.find(kind), std::string::npos) << kind << ": " << out;
+  }
+  const auto events = ReadEvents(d / "out.lcmlog");
+  const auto poses = Messages<pose2d_t>(events, "CIVNAV_ROBOT_POSE");
+  EXPECT_EQ(poses.size(), 200u);                        // 201 odometry messages, one jump rejected
+  Messages<beacon_map_t>(events, "CIVNAV_BEACON_MAP");  // each valid (finite)
+  size_t rows = 0;
+  ScorePath(d / "res/path.tum", {}, &rows);
+  EXPECT_EQ(rows, 200u);
+  // Both beacons (and no other ID) in beacons.csv; ID 7's only range was refused, so it never
+  // entered the map.
+  std::set<int> ids;
+  for (const Row& r : ReadBeaconsCsv(d / "res/beacons.csv")) ids.insert(r.id);
+  EXPECT_EQ(ids, (std::set<int>{1, 2}));
+
+  // With new beacons off and an empty map, every range is to an unknown ID: counted, rejected.
+  std::string cfg = ReadText(kShipped);
+  cfg.replace(cfg.find("new_beacons = true"), 18, "new_beacons = false");
+  WriteText(d / "closed.ini", cfg);
+  ASSERT_EQ(RunSlam(d / "closed.ini", d / "bad.lcmlog", d / "out2.lcmlog", "", "", &out), 0) << out;
+  EXPECT_NE(out.find("unknown_beacon"), std::string::npos) << out;
+  EXPECT_NE(out.find("beacons=0"), std::string::npos) << out;
+  for (const auto& p : Messages<pose2d_t>(ReadEvents(d / "out2.lcmlog"), "CIVNAV_ROBOT_POSE")) {
+    EXPECT_TRUE(std::isfinite(p.x_m));
+  }
+}
+
+TEST(BeaconSlamProgram, Plaza1ThroughTheImporter) {
+  const std::string folder = std::string(CIVNAV_DATA_DIR) + "/plaza1";
+  if (!std::filesystem::exists(folder + "/Plaza1_TD.txt")) {
+    GTEST_SKIP() << "Plaza 1 not found at " << folder << " (the shared data folder is absent)";
+  }
+  Dir d("bslam_plaza1");
+  std::string out;
+  ASSERT_EQ(
+      RunCmd(std::string(IMPORT_EXE) + " plaza " + folder + " --out " + (d / "p.lcmlog"), &out), 0)
+      << out;
+  ASSERT_EQ(RunSlam(kShipped, d / "p.lcmlog", d / "out.lcmlog", d / "res", "", &out), 0) << out;
+  const auto in = ReadEvents(d / "p.lcmlog");
+  const auto truth = Messages<beacon_map_t>(in, "GT_BEACONS");
+  ASSERT_EQ(truth.size(), 1u);
+  const std::vector<Row> rows = ReadBeaconsCsv(d / "res/beacons.csv");
+  EXPECT_EQ(rows.size(), 4u);
+  const Errors b = ScoreBeacons(rows, truth[0]);
+  size_t path_rows = 0;
+  const Errors p = ScorePath(d / "res/path.tum", Messages<pose2d_t>(in, "GT_POSE"), &path_rows);
+  EXPECT_EQ(path_rows, Messages<odometry_t>(in, "CIVNAV_ODOMETRY").size());
+  EXPECT_EQ(CountBeaconsInMrptFile(d / "res/beacons.mrpt"), 4u);
+  // Not the targets (not reached yet): the figures are reported, docs/beacons.md.
+  std::printf(
+      "plaza1: beacons RMS %.3f max %.3f m (truth frame), %.3f / %.3f after SE(2); path "
+      "ATE %.3f / %.3f m; %s\n",
+      b.rms, b.max, b.rms_se2, b.max_se2, p.rms, p.rms_se2, out.c_str());
+}
+
+}  // namespace
+}  // namespace civnav
