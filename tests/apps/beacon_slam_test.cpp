@@ -365,7 +365,7 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
     const double bx[2] = {10, 20}, by[2] = {5, -6};
     for (int k = 0; k <= 200; ++k) {
       odometry_t o{};
-      o.utime = 1000000 + k * 100000;
+      o.utime = 1000000 + k * 100000 + (k >= 150 ? 5000000 : 0);  // a 5 s gap
       o.dx_m = k == 0 ? 0.0 : 0.1;
       x += o.dx_m;
       o.x_m = x;
@@ -400,7 +400,7 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
   std::string out;
   ASSERT_EQ(RunSlam(kShipped, d / "bad.lcmlog", d / "out.lcmlog", d / "res", "", &out), 0) << out;
   for (const char* kind : {"before_odometry 1", "nan 1", "value 1", "out_of_order 1",
-                           "odometry_jump 1", "bad_range 1", "tag_range 2"}) {
+                           "odometry_jump 1", "bad_range 1", "tag_range 2", "odometry_gap 1"}) {
     EXPECT_NE(out.find(kind), std::string::npos) << kind << ": " << out;
   }
   const auto events = ReadEvents(d / "out.lcmlog");
