@@ -191,7 +191,9 @@ Errors ScorePath(const std::string& tum, const std::vector<pose2d_t>& truth, siz
         << line;
     for (double x : v) EXPECT_TRUE(std::isfinite(x)) << line;
     EXPECT_NEAR(v[6] * v[6] + v[7] * v[7], 1.0, 1e-9) << line;
-    if (!t.empty()) EXPECT_GE(v[0], t.back()) << line;
+    if (!t.empty()) {
+      EXPECT_GE(v[0], t.back()) << line;
+    }
     t.push_back(v[0]);
     p.push_back({v[1], v[2]});
   }
