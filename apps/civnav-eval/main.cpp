@@ -5,7 +5,11 @@
 // FILE: an INI with one section [channels] naming the channels when they are not the defaults
 // (keys truth, truth_chain, displacement, track, chain), checked as strictly as any config.
 //
-// This stream: displacement. Truth from GT_DISPLACEMENT / GT_CHAIN (civnav-sim), estimates
+// Corners: when the truth log carries GT_CORNERS (civnav-sim's rooms stream), the run's
+// CIVNAV_CORNERS (corner-extractor) are scored against them instead (corners.cpp);
+// --max-range M is the range cap of that matching (default 10 m).
+//
+// Displacement: Truth from GT_DISPLACEMENT / GT_CHAIN (civnav-sim), estimates
 // from CIVNAV_DISPLACEMENT (per-frame solves), CIVNAV_DISPLACEMENT_TRACK (EKF) and CIVNAV_CHAIN.
 // Both logs may be the same file. Estimates are matched to the truth by module and utime.
 #include <lcm/lcm-cpp.hpp>
@@ -26,6 +30,7 @@
 #include "civnav/eval/scoring.h"
 #include "civnav/plot/plot.h"
 #include "civnav/runtime/program.h"
+#include "corners.h"
 
 namespace {
 
@@ -49,6 +54,8 @@ struct Channels {
   std::string displacement = "CIVNAV_DISPLACEMENT";
   std::string track = "CIVNAV_DISPLACEMENT_TRACK";
   std::string chain = "CIVNAV_CHAIN";
+  std::string truth_corners = "GT_CORNERS";
+  std::string corners = "CIVNAV_CORNERS";
 };
 
 Channels LoadChannels(const std::string& path) {
@@ -60,6 +67,8 @@ Channels LoadChannels(const std::string& path) {
   c.displacement = config.GetStringOr("channels", "displacement", c.displacement);
   c.track = config.GetStringOr("channels", "track", c.track);
   c.chain = config.GetStringOr("channels", "chain", c.chain);
+  c.truth_corners = config.GetStringOr("channels", "truth_corners", c.truth_corners);
+  c.corners = config.GetStringOr("channels", "corners", c.corners);
   config.CheckAllUsed();
   return c;
 }
@@ -228,7 +237,14 @@ void PlotErrors(const ErrorStats& a, const ErrorStats* b, const std::string& tit
 }
 
 int Run(const std::string& truth_path, const std::string& run_path, const std::string& out,
-        const Channels& ch, std::string* summary_line) {
+        const Channels& ch, double max_range_m, std::string* summary_line) {
+  if (civnav::evalapp::LogHasChannel(truth_path, ch.truth_corners)) {
+    civnav::evalapp::CornerEvalOptions o;
+    o.truth_channel = ch.truth_corners;
+    o.corners_channel = ch.corners;
+    o.max_range_m = max_range_m;
+    return civnav::evalapp::RunCorners(truth_path, run_path, out, o, summary_line);
+  }
   Logs logs;
   uint64_t bad = 0;
   Read(truth_path, true, ch, &logs, &bad);
@@ -347,14 +363,20 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string truth, run, results, channels;
+  std::string truth, run, results, channels, max_range = "10";
   const std::string usage =
       "Usage: civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR [--channels FILE]\n"
+      "                   [--max-range M]\n"
       "Scores a recorded run against the simulator's ground truth (GT_* channels) and writes\n"
       "report.md, errors.csv, summary.csv, chain_summary.csv and PNG plots into DIR.\n"
       "FILE: an INI whose [channels] section renames channels (keys truth, truth_chain,\n"
       "displacement, track, chain; defaults GT_DISPLACEMENT, GT_CHAIN, CIVNAV_DISPLACEMENT,\n"
-      "CIVNAV_DISPLACEMENT_TRACK, CIVNAV_CHAIN).\n";
+      "CIVNAV_DISPLACEMENT_TRACK, CIVNAV_CHAIN).\n"
+      "Corners: when SIM.lcmlog holds GT_CORNERS (keys truth_corners, corners; defaults "
+      "GT_CORNERS,\n"
+      "CIVNAV_CORNERS), the corner lists are matched one-to-one within max(5 cm, 2 sigma) and\n"
+      "within the range cap M (metres, default 10); report.md, corners_bands.csv (< 1 m, 1-3 m,\n"
+      "> 3 m), corners_f1_range.csv/.png and corner_matches.csv.\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -365,11 +387,12 @@ int main(int argc, char** argv) {
       std::cout << "civnav-eval " << civnav::runtime::Version() << "\n";
       return 0;
     }
-    std::string* dst = a == "--truth"      ? &truth
-                       : a == "--run"      ? &run
-                       : a == "--results"  ? &results
-                       : a == "--channels" ? &channels
-                                           : nullptr;
+    std::string* dst = a == "--truth"       ? &truth
+                       : a == "--run"       ? &run
+                       : a == "--results"   ? &results
+                       : a == "--channels"  ? &channels
+                       : a == "--max-range" ? &max_range
+                                            : nullptr;
     if (dst == nullptr || i + 1 >= argc) {
       std::cerr << "civnav-eval: bad option '" << a << "'\n" << usage;
       return 2;
@@ -378,6 +401,14 @@ int main(int argc, char** argv) {
   }
   if (truth.empty() || run.empty() || results.empty()) {
     std::cerr << usage;
+    return 2;
+  }
+  char* end = nullptr;
+  const double max_range_m = std::strtod(max_range.c_str(), &end);
+  if (end == max_range.c_str() || *end != '\0' || !(max_range_m > 0) ||
+      !std::isfinite(max_range_m)) {
+    std::cerr << "civnav-eval: --max-range must be a positive number of metres, not '" << max_range
+              << "'\n";
     return 2;
   }
   // Start-up errors (exit status 2, as for every civnav program): an unreadable log, a results
@@ -405,7 +436,7 @@ int main(int argc, char** argv) {
   std::string summary, error;
   int status = 0;
   try {
-    status = Run(truth, run, results, LoadChannels(channels), &summary);
+    status = Run(truth, run, results, LoadChannels(channels), max_range_m, &summary);
   } catch (const civnav::ConfigError& e) {
     error = std::string("configuration error: ") + e.what();
     status = 2;

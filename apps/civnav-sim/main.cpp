@@ -11,6 +11,7 @@
 #include "civnav/runtime/program.h"
 #include "civnav/screen/config_io.h"
 #include "civnav/sim/displacement_sim.h"
+#include "rooms.h"
 
 namespace {
 
@@ -176,7 +177,9 @@ int main(int argc, char** argv) {
       "every module is base + amplitude * sin(omega t + k * phase_step), and z also moves by\n"
       "z_drift_m_per_s * t + z_amplitude_m * sin(2 pi t / z_period_s) ([motion]). With\n"
       "[scenario] stream = beacons: a robot among ID'd beacons with degraded odometry, noisy\n"
-      "ranges (scale, bias, NLOS, dropouts) and walkers with tags (config/beacons_*.ini).",
+      "ranges (scale, bias, NLOS, dropouts) and walkers with tags (config/beacons_*.ini).\n"
+      "With [scenario] stream = rooms: seeded polygonal rooms with doorways and boxes seen by a\n"
+      "structured-light or lidar model, with the true corners (config/rooms_*_scenario.ini).",
       {{"spots", "CIVNAV_SPOTS", "out: laser_spots_t"},
        {"truth", "GT_DISPLACEMENT", "out: displacement_t, true module poses"},
        {"truth_chain", "GT_CHAIN", "out: chain_t, true station poses"},
@@ -186,7 +189,9 @@ int main(int argc, char** argv) {
        {"beacon_ranges", "CIVNAV_BEACON_RANGES", "out: beacon_ranges_t (robot and tags)"},
        {"truth_pose", "GT_POSE", "out: pose2d_t, the robot's true pose"},
        {"truth_beacons", "GT_BEACONS", "out: beacon_map_t, the true beacons"},
-       {"truth_tags", "GT_TAG_POSES", "out: pose2d_t, the tags' true positions"}},
+       {"truth_tags", "GT_TAG_POSES", "out: pose2d_t, the tags' true positions"},
+       {"profiles", "CIVNAV_RANGE_PROFILES", "out: range_profile_t ([scenario] stream = rooms)"},
+       {"truth_corners", "GT_CORNERS", "out: corner_list_t, the visible true corners"}},
       false,
       {{"--seed", "N", "seed of the simulated noise, 0 .. 4294967295", "scenario", "seed"}}};
   return civnav::runtime::Main(
@@ -194,10 +199,10 @@ int main(int argc, char** argv) {
       [](const Config& c,
          const civnav::runtime::Options&) -> std::unique_ptr<civnav::runtime::Node> {
         // [scenario] stream: displacement (the modules, the default) or beacons (beacons.cpp).
-        if (c.GetChoiceOr("scenario", "stream", "displacement", {"displacement", "beacons"}) ==
-            "beacons") {
-          return civnav::simapp::MakeBeaconSimNode(c);
-        }
+        const std::string stream = c.GetChoiceOr("scenario", "stream", "displacement",
+                                                 {"displacement", "beacons", "rooms"});
+        if (stream == "beacons") return civnav::simapp::MakeBeaconSimNode(c);
+        if (stream == "rooms") return civnav::simapp::MakeRoomsSimNode(c);
         return std::make_unique<SimNode>(c);
       });
 }

@@ -1,1 +1,2 @@
 civnav_add_test(eval_scoring_test SOURCES scoring_test.cpp DEPS civnav::eval)
+civnav_add_test(eval_corners_test SOURCES corners_test.cpp DEPS civnav::eval)

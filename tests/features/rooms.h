@@ -11,12 +11,11 @@
 
 #include "civnav/features/extractor.h"
 #include "civnav/features/noise.h"
+#include "civnav/sim/rooms_sim.h"
 
 namespace civnav::features::testing {
 
-struct Wall {
-  Eigen::Vector2d a, b;
-};
+using Wall = sim::Segment2;  // the rooms simulator's wall (civnav/sim/rooms_sim.h)
 
 // Room x in [-w, w], z up to d (side walls from z = -d), and a square pillar turned 45 deg
 // (a diamond) with its front corner at (0, z0) and its side corners at (+-h, z0 + h): the front
@@ -64,18 +63,7 @@ inline std::vector<TrueCorner> TrueCorners(const Room& r, bool x_decreasing) {
 // The first wall hit by the ray from `from` along unit u; infinity if none.
 inline double Cast(const std::vector<Wall>& walls, const Eigen::Vector2d& u,
                    const Eigen::Vector2d& from = Eigen::Vector2d::Zero()) {
-  double best = std::numeric_limits<double>::infinity();
-  for (const Wall& wall : walls) {
-    const Wall w{wall.a - from, wall.b - from};
-    const Eigen::Vector2d e = w.b - w.a;
-    const double den = u.x() * (-e.y()) - u.y() * (-e.x());
-    if (std::abs(den) < 1e-12) continue;
-    // t u = a + s e  ->  [u -e] (t, s) = a
-    const double t = (w.a.x() * (-e.y()) - w.a.y() * (-e.x())) / den;
-    const double s = (u.x() * w.a.y() - u.y() * w.a.x()) / den;
-    if (t > 1e-9 && s >= 0 && s <= 1) best = std::min(best, t);
-  }
-  return best;
+  return sim::CastRay(walls, u, from);
 }
 
 // A lidar scan: `beams` beams from -fov/2 to +fov/2 (angle a counter-clockwise from forward),
