@@ -87,6 +87,7 @@ int RunCorners(const std::string& truth_path, const std::string& run_path, const
   uint64_t bad = 0;
   const auto truth = ReadCorners(truth_path, o.truth_channel, &bad);
   const auto run = ReadCorners(run_path, o.corners_channel, &bad);
+  const auto ambiguous = ReadCorners(truth_path, o.ambiguous_channel, &bad);
   if (truth.empty())
     throw std::runtime_error("no " + o.truth_channel + " messages in " + truth_path);
   eval::MatchOptions mo;
@@ -103,6 +104,8 @@ int RunCorners(const std::string& truth_path, const std::string& run_path, const
   CsvWriter matches((fs::path(out) / "corner_matches.csv").string(),
                     {"utime", "truth_id", "detection_id", "range_m", "error_m", "truth_wild1",
                      "truth_wild2", "wild1", "wild2"});
+  CsvWriter misses((fs::path(out) / "corner_misses.csv").string(),
+                   {"utime", "kind", "id", "x_m", "z_m", "range_m", "wild1", "wild2"});
   size_t profiles = 0, missing = 0;
   for (const auto& [utime, t] : truth) {
     const auto it = run.find(utime);
@@ -110,8 +113,29 @@ int RunCorners(const std::string& truth_path, const std::string& run_path, const
     static const std::vector<EvalCorner> kNone;
     const auto& d = it == run.end() ? kNone : it->second;
     ++profiles;
-    fine.Add(t, d);
-    for (const eval::CornerMatch& m : bands.Add(t, d))
+    const auto amb = ambiguous.find(utime);
+    const auto& ign = amb == ambiguous.end() ? kNone : amb->second;
+    fine.Add(t, d, ign);
+    const std::vector<eval::CornerMatch> found = bands.Add(t, d, ign);
+    std::vector<bool> mt(t.size(), false), mdet(d.size(), false);
+    for (const eval::CornerMatch& m : found) mt[m.truth] = mdet[m.detection] = true;
+    for (int side = 0; side < 2; ++side) {
+      const auto& list = side == 0 ? t : d;
+      for (size_t i = 0; i < list.size(); ++i) {
+        if ((side == 0 ? mt[i] : mdet[i]) || !(list[i].Range() <= o.max_range_m)) continue;
+        misses.Begin()
+            .Int(utime)
+            .Str(side == 0 ? "missed_truth" : "false_detection")
+            .Int(static_cast<int64_t>(i))
+            .Real(list[i].x_m)
+            .Real(list[i].z_m)
+            .Real(list[i].Range())
+            .Int(list[i].wild1)
+            .Int(list[i].wild2)
+            .End();
+      }
+    }
+    for (const eval::CornerMatch& m : found)
       matches.Begin()
           .Int(utime)
           .Int(static_cast<int64_t>(m.truth))
@@ -142,7 +166,9 @@ int RunCorners(const std::string& truth_path, const std::string& run_path, const
      << "\n- matching: one-to-one, closest pairs first, within max(" << Num(o.min_radius_m)
      << " m, " << Num(o.sigma_factor) << " sigma) of the detection (sigma: the square root of "
      << "the largest eigenvalue of its position covariance); range cap " << Num(o.max_range_m)
-     << " m (corners beyond it are left out on both sides)\n\n"
+     << " m (corners beyond it are left out on both sides); detections of borderline true corners ("
+     << o.ambiguous_channel
+     << ", neither required nor counted as false): " << bands.ignored_detections() << "\n\n"
      << "| band | truths | detections | precision | recall | F1 | median error (m) |\n"
         "|---|---|---|---|---|---|---|\n";
   for (size_t i = 0; i < rows.size(); ++i) {

@@ -8,6 +8,7 @@ namespace civnav::evalapp {
 
 struct CornerEvalOptions {
   std::string truth_channel = "GT_CORNERS";
+  std::string ambiguous_channel = "GT_CORNERS_AMBIGUOUS";  ///< read when present
   std::string corners_channel = "CIVNAV_CORNERS";
   double max_range_m = 10;  ///< the range cap (--max-range)
   double min_radius_m = 0.05, sigma_factor = 2;

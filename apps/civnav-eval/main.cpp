@@ -55,6 +55,7 @@ struct Channels {
   std::string track = "CIVNAV_DISPLACEMENT_TRACK";
   std::string chain = "CIVNAV_CHAIN";
   std::string truth_corners = "GT_CORNERS";
+  std::string truth_corners_ambiguous = "GT_CORNERS_AMBIGUOUS";
   std::string corners = "CIVNAV_CORNERS";
 };
 
@@ -69,6 +70,8 @@ Channels LoadChannels(const std::string& path) {
   c.chain = config.GetStringOr("channels", "chain", c.chain);
   c.truth_corners = config.GetStringOr("channels", "truth_corners", c.truth_corners);
   c.corners = config.GetStringOr("channels", "corners", c.corners);
+  c.truth_corners_ambiguous =
+      config.GetStringOr("channels", "truth_corners_ambiguous", c.truth_corners_ambiguous);
   config.CheckAllUsed();
   return c;
 }
@@ -242,6 +245,7 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
     civnav::evalapp::CornerEvalOptions o;
     o.truth_channel = ch.truth_corners;
     o.corners_channel = ch.corners;
+    o.ambiguous_channel = ch.truth_corners_ambiguous;
     o.max_range_m = max_range_m;
     return civnav::evalapp::RunCorners(truth_path, run_path, out, o, summary_line);
   }

@@ -191,7 +191,9 @@ int main(int argc, char** argv) {
        {"truth_beacons", "GT_BEACONS", "out: beacon_map_t, the true beacons"},
        {"truth_tags", "GT_TAG_POSES", "out: pose2d_t, the tags' true positions"},
        {"profiles", "CIVNAV_RANGE_PROFILES", "out: range_profile_t ([scenario] stream = rooms)"},
-       {"truth_corners", "GT_CORNERS", "out: corner_list_t, the visible true corners"}},
+       {"truth_corners", "GT_CORNERS", "out: corner_list_t, the visible true corners"},
+       {"truth_corners_ambiguous", "GT_CORNERS_AMBIGUOUS",
+        "out: corner_list_t, borderline true corners (neither required nor false)"}},
       false,
       {{"--seed", "N", "seed of the simulated noise, 0 .. 4294967295", "scenario", "seed"}}};
   return civnav::runtime::Main(

@@ -7,6 +7,9 @@
 //   GT_CORNERS             corner_list_t at the profile's utime: the visible true corners, no
 //                          segments, segment indices -1, covariance 0, a hidden arm's angle 0
 //                          with its WILDCARD_* flag
+//   GT_CORNERS_AMBIGUOUS   corner_list_t, the same form: borderline corners (a grazing or short
+//                          arm, a small jump; sim::VisibleCorners) that civnav-eval neither
+//                          requires nor counts as false when detected
 // Keys ([scenario] stream = rooms; the rest optional, defaults of rooms_sim.h):
 //   [scenario] seed, rooms, profiles_per_room, start_utime, rate_hz, name
 //   [sensor]   model = structured_light | lidar, min_range_m, max_range_m;
@@ -109,26 +112,32 @@ class RoomsSimNode : public runtime::Node {
       }
       m.n_points = static_cast<int32_t>(m.points.size());
       ctx.Publish(ctx.Channel("profiles"), m);
-      corner_list_t gt{};
-      gt.utime = utime;
-      gt.source = source_ + ":truth";
-      for (const sim::TruthCorner& t : p.corners) {
-        corner_t k{};
-        k.x_m = t.x_m;
-        k.z_m = t.z_m;
-        k.theta1_rad = t.wild1 ? 0 : t.theta1_rad;
-        k.theta2_rad = t.wild2 ? 0 : t.theta2_rad;
-        k.flags = static_cast<int8_t>((t.wild1 ? corner_t::WILDCARD_1 : 0) |
-                                      (t.wild2 ? corner_t::WILDCARD_2 : 0));
-        k.segment1 = k.segment2 = -1;
-        gt.corners.push_back(k);
-      }
-      gt.n_corners = static_cast<int32_t>(gt.corners.size());
-      ctx.Publish(ctx.Channel("truth_corners"), gt);
+      ctx.Publish(ctx.Channel("truth_corners"), Truth(utime, ":truth", p.corners));
+      ctx.Publish(ctx.Channel("truth_corners_ambiguous"), Truth(utime, ":ambiguous", p.ambiguous));
     }
   }
 
  private:
+  corner_list_t Truth(int64_t utime, const std::string& suffix,
+                      const std::vector<sim::TruthCorner>& corners) const {
+    corner_list_t gt{};
+    gt.utime = utime;
+    gt.source = source_ + suffix;
+    for (const sim::TruthCorner& t : corners) {
+      corner_t k{};
+      k.x_m = t.x_m;
+      k.z_m = t.z_m;
+      k.theta1_rad = t.wild1 ? 0 : t.theta1_rad;
+      k.theta2_rad = t.wild2 ? 0 : t.theta2_rad;
+      k.flags = static_cast<int8_t>((t.wild1 ? corner_t::WILDCARD_1 : 0) |
+                                    (t.wild2 ? corner_t::WILDCARD_2 : 0));
+      k.segment1 = k.segment2 = -1;
+      gt.corners.push_back(k);
+    }
+    gt.n_corners = static_cast<int32_t>(gt.corners.size());
+    return gt;
+  }
+
   sim::RoomsScenario s_;
   int64_t start_utime_ = 1000000;
   double rate_hz_ = 10;

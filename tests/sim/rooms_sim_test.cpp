@@ -89,10 +89,14 @@ TEST(RoomsSim, StructuredLightGroundTruthOfTheHandWrittenRoom) {
     ExpectSame(civnav::sim::VisibleCorners(WorldOf(room), SensorModel(), kPose),
                ft::TrueCorners(room, false));
   }
-  // Beyond max range (5 m) nothing is a corner; the far corners drop out first.
+  // Beyond max range (5 m) nothing is a corner: with the room at 6 m only the pillar's front
+  // corner (3 m) is; its side corners have no return past them, so they are not occlusion
+  // corners (a profile cannot tell them from the end of what it sees).
   const ft::Room far{0.45 * 6, 6, 0.5 * 6, 0.1 * 6};
   const auto c = civnav::sim::VisibleCorners(WorldOf(far), SensorModel(), kPose);
-  EXPECT_EQ(c.size(), 3u);  // the pillar's three, at 3 .. 3.6 m
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_NEAR(c[0].z_m, 3.0, 1e-12);
+  EXPECT_FALSE(c[0].wild1 || c[0].wild2);
 }
 
 // A doorway: wall y = 2 with a gap at |x| < 0.5, a corridor wall at y = 3 behind it. The jambs

@@ -95,10 +95,20 @@ CornerScorer::CornerScorer(const MatchOptions& o, std::vector<double> band_edges
 }
 
 std::vector<CornerMatch> CornerScorer::Add(const std::vector<EvalCorner>& truth,
-                                           const std::vector<EvalCorner>& detections) {
+                                           const std::vector<EvalCorner>& detections,
+                                           const std::vector<EvalCorner>& ignore) {
   const std::vector<CornerMatch> m = MatchCorners(truth, detections, o_);
   std::vector<bool> mt(truth.size(), false), md(detections.size(), false);
   for (const CornerMatch& x : m) mt[x.truth] = md[x.detection] = true;
+  std::vector<bool> skip(detections.size(), false);
+  for (size_t j = 0; j < detections.size(); ++j) {
+    if (md[j] || !(detections[j].Range() <= o_.max_range_m)) continue;
+    const double radius = std::max(o_.min_radius_m, o_.sigma_factor * detections[j].sigma_m);
+    for (const EvalCorner& a : ignore)
+      if (std::hypot(a.x_m - detections[j].x_m, a.z_m - detections[j].z_m) <= radius)
+        skip[j] = true;
+    ignored_ += skip[j];
+  }
   auto band = [&](double r) -> BandScore* {
     for (BandScore& b : bands_)
       if (r >= b.lo_m && r < b.hi_m) return &b;
@@ -117,7 +127,7 @@ std::vector<CornerMatch> CornerScorer::Add(const std::vector<EvalCorner>& truth,
   }
   for (size_t j = 0; j < detections.size(); ++j) {
     const double r = detections[j].Range();
-    if (!(r <= o_.max_range_m)) continue;
+    if (!(r <= o_.max_range_m) || skip[j]) continue;
     ++total_.detections;
     total_.matched_detections += md[j];
     if (BandScore* b = band(r)) {

@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
+#include <utility>
 
 namespace civnav::sim {
 
@@ -212,63 +214,99 @@ RoomWorld MakeRoom(const RoomOptions& o, uint64_t seed, int index) {
   return w;
 }
 
+namespace {
+
+// The corner vertex v is with options g, if any, and its column.
+std::optional<std::pair<double, TruthCorner>> Classify(const std::vector<Segment2>& walls,
+                                                       const SensorModel& s, const Frame& f,
+                                                       const RoomWorld::Vertex& v,
+                                                       const GroundTruthOptions& g) {
+  const V2 p = f.Point(v.p);
+  if (!Seen(walls, s, p)) return std::nullopt;
+  const double min_sin = std::sin(g.min_incidence_rad);
+  const V2 arms[2] = {f.Dir(v.e1), f.Dir(v.e2)};
+  bool visible[2] = {false, false};
+  for (int i = 0; i < (v.one_sided ? 1 : 2); ++i) {
+    const V2& e = arms[i];
+    bool ok = true;
+    for (double d : {0.01, g.min_arm_m}) {
+      const V2 q = p + d * e;
+      ok = ok && Seen(walls, s, q) && std::abs(Cross(q.normalized(), e)) >= min_sin;
+    }
+    visible[i] = ok;
+  }
+  const double col = ColumnOf(s, p);
+  auto side = [&](int i) { return ColumnOf(s, p + 0.01 * arms[i]) < col ? 0 : 1; };  // 0: lower
+  TruthCorner t;
+  t.x_m = p.x();
+  t.z_m = p.y();
+  if (visible[0] && visible[1]) {
+    const int lo = side(0) == 0 ? 0 : 1;
+    t.theta1_rad = std::atan2(arms[lo].y(), arms[lo].x());
+    t.theta2_rad = std::atan2(arms[1 - lo].y(), arms[1 - lo].x());
+    return std::make_pair(col, t);
+  }
+  if (!visible[0] && !visible[1]) return std::nullopt;
+  const int a = visible[0] ? 0 : 1;
+  const bool arm_low = side(a) == 0;
+  // The hidden side is the other one: the next return there (the profile's next valid point)
+  // must be farther by min_jump; with no return up to the profile's end (as at the field of
+  // view's edge) the profile cannot tell an occluding edge from the end of what it sees.
+  double beyond = std::numeric_limits<double>::infinity();
+  const int n = Columns(s);
+  for (double c = arm_low ? std::floor(col) + 1 : std::ceil(col) - 1; c >= 0 && c <= n - 1;
+       c += arm_low ? 1 : -1) {
+    const double r = CastRay(walls, RayOf(s, c));
+    if (r >= s.min_range_m && r <= s.max_range_m) {
+      beyond = r;
+      break;
+    }
+  }
+  if (!std::isfinite(beyond) || !(beyond > p.norm() + g.min_jump_m)) return std::nullopt;
+  const double theta = std::atan2(arms[a].y(), arms[a].x());
+  if (arm_low) {
+    t.theta1_rad = theta;
+    t.wild2 = true;
+  } else {
+    t.theta2_rad = theta;
+    t.wild1 = true;
+  }
+  return std::make_pair(col, t);
+}
+
+}  // namespace
+
 std::vector<TruthCorner> VisibleCorners(const RoomWorld& w, const SensorModel& s,
-                                        const Eigen::Vector3d& pose, const GroundTruthOptions& g) {
+                                        const Eigen::Vector3d& pose, const GroundTruthOptions& g,
+                                        std::vector<TruthCorner>* ambiguous) {
   const Frame f(pose);
   const std::vector<Segment2> walls = InSensorFrame(w, f);
-  const double min_sin = std::sin(g.min_incidence_rad);
-  struct Found {
-    double column;
-    TruthCorner c;
-  };
-  std::vector<Found> found;
+  GroundTruthOptions lenient = g;
+  lenient.min_incidence_rad = g.min_incidence_rad / 2;
+  lenient.min_arm_m = std::max(0.02, g.min_arm_m / 2);
+  lenient.min_jump_m = g.min_jump_m / 2;
+  std::vector<std::pair<double, TruthCorner>> found, unsure;
   for (const RoomWorld::Vertex& v : w.vertices) {
-    const V2 p = f.Point(v.p);
-    if (!Seen(walls, s, p)) continue;
-    const V2 arms[2] = {f.Dir(v.e1), f.Dir(v.e2)};
-    bool visible[2] = {false, false};
-    for (int i = 0; i < (v.one_sided ? 1 : 2); ++i) {
-      const V2& e = arms[i];
-      bool ok = true;
-      for (double d : {0.01, g.min_arm_m}) {
-        const V2 q = p + d * e;
-        ok = ok && Seen(walls, s, q) && std::abs(Cross(q.normalized(), e)) >= min_sin;
-      }
-      visible[i] = ok;
-    }
-    const double col = ColumnOf(s, p);
-    auto side = [&](int i) { return ColumnOf(s, p + 0.01 * arms[i]) < col ? 0 : 1; };  // 0: lower
-    TruthCorner t;
-    t.x_m = p.x();
-    t.z_m = p.y();
-    if (visible[0] && visible[1]) {
-      const int lo = side(0) == 0 ? 0 : 1;
-      t.theta1_rad = std::atan2(arms[lo].y(), arms[lo].x());
-      t.theta2_rad = std::atan2(arms[1 - lo].y(), arms[1 - lo].x());
-    } else if (visible[0] || visible[1]) {
-      const int a = visible[0] ? 0 : 1;
-      const bool arm_low = side(a) == 0;
-      // The hidden side is the other one: just past the vertex there, a farther surface.
-      const double beyond = CastRay(walls, RayOf(s, arm_low ? col + 0.5 : col - 0.5));
-      if (!(beyond > p.norm() + g.min_jump_m)) continue;  // the far side of a jump, or nothing
-      const double theta = std::atan2(arms[a].y(), arms[a].x());
-      if (arm_low) {
-        t.theta1_rad = theta;
-        t.wild2 = true;
-      } else {
-        t.theta2_rad = theta;
-        t.wild1 = true;
-      }
-    } else {
+    const auto strict = Classify(walls, s, f, v, g);
+    if (ambiguous == nullptr) {
+      if (strict) found.push_back(*strict);
       continue;
     }
-    found.push_back({col, t});
+    const auto loose = Classify(walls, s, f, v, lenient);
+    const bool same = strict.has_value() == loose.has_value() &&
+                      (!strict || (strict->second.wild1 == loose->second.wild1 &&
+                                   strict->second.wild2 == loose->second.wild2));
+    if (same && strict) found.push_back(*strict);
+    if (!same) unsure.push_back(strict ? *strict : *loose);
   }
-  std::sort(found.begin(), found.end(),
-            [](const Found& a, const Found& b) { return a.column < b.column; });
-  std::vector<TruthCorner> out;
-  for (const Found& x : found) out.push_back(x.c);
-  return out;
+  auto sorted = [](std::vector<std::pair<double, TruthCorner>> v) {
+    std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::vector<TruthCorner> out;
+    for (const auto& x : v) out.push_back(x.second);
+    return out;
+  };
+  if (ambiguous != nullptr) *ambiguous = sorted(unsure);
+  return sorted(found);
 }
 
 std::vector<SimPoint> SimulateProfile(const RoomWorld& w, const SensorModel& s,
@@ -354,7 +392,7 @@ std::vector<RoomsProfile> SimulateRooms(const RoomsScenario& s) {
       p.room = r;
       p.pose = Eigen::Vector3d(pos.x(), pos.y(), heading);
       p.points = SimulateProfile(w, s.sensor, p.pose, s.seed * 1315423911ull + out.size());
-      p.corners = VisibleCorners(w, s.sensor, p.pose, s.truth);
+      p.corners = VisibleCorners(w, s.sensor, p.pose, s.truth, &p.ambiguous);
       out.push_back(std::move(p));
       ++k;
     }

@@ -62,9 +62,13 @@ class CornerScorer {
   /// `band_edges`: increasing range band edges (e.g. 0, 1, 3, inf).
   CornerScorer(const MatchOptions& o, std::vector<double> band_edges);
 
-  /// Matches one profile's corners and accumulates; returns the matches.
+  /// Matches one profile's corners and accumulates; returns the matches. `ignore`: borderline
+  /// true corners, neither required nor false: a detection left unmatched within the radius of
+  /// one of them is not counted (ignored_detections()).
   std::vector<CornerMatch> Add(const std::vector<EvalCorner>& truth,
-                               const std::vector<EvalCorner>& detections);
+                               const std::vector<EvalCorner>& detections,
+                               const std::vector<EvalCorner>& ignore = {});
+  size_t ignored_detections() const { return ignored_; }
 
   BandScore Total() const { return total_; }
   const std::vector<BandScore>& bands() const { return bands_; }
@@ -93,6 +97,7 @@ class CornerScorer {
   std::vector<double> angle_errors_;
   size_t occluded_matched_ = 0, occluded_right_ = 0, two_line_matched_ = 0, two_line_right_ = 0;
   size_t occluded_truths_ = 0;
+  size_t ignored_ = 0;
 };
 
 }  // namespace civnav::eval

@@ -88,8 +88,9 @@ struct TruthCorner {
 struct RoomsProfile {
   int room = 0;
   Eigen::Vector3d pose;  // sensor x, y, heading (rad) in the room frame; z_p along the heading
-  std::vector<SimPoint> points;      // one per column / beam, in column order
-  std::vector<TruthCorner> corners;  // in column order
+  std::vector<SimPoint> points;        // one per column / beam, in column order
+  std::vector<TruthCorner> corners;    // in column order
+  std::vector<TruthCorner> ambiguous;  // borderline corners (VisibleCorners)
 };
 
 struct GroundTruthOptions {
@@ -103,12 +104,17 @@ struct GroundTruthOptions {
 };
 
 /// The ground-truth corners of the world seen from `pose`: vertices in the field of view and
-/// range, not hidden, with both arms visible (a two-line corner), or one visible arm and a jump
-/// to a farther surface just past it on the other side (an occlusion corner: the near side, the
-/// hidden arm a wildcard). In column order.
+/// range, not hidden, with both arms visible (a two-line corner), or one visible arm and, on the
+/// other side, a next return (the profile's next valid point) farther by min_jump (an occlusion
+/// corner: the near side, the hidden arm a wildcard; with no return up to the profile's end it
+/// is not a corner). In column order. With `ambiguous`, the vertices whose classification
+/// changes when the options are halved (min_incidence, min_arm (at least 2 cm), min_jump) are
+/// left out and listed there instead: borderline cases (a grazing arm, a short arm, a small
+/// jump) a detector may or may not report, which a scorer should neither require nor penalise.
 std::vector<TruthCorner> VisibleCorners(const RoomWorld& w, const SensorModel& s,
                                         const Eigen::Vector3d& pose,
-                                        const GroundTruthOptions& g = {});
+                                        const GroundTruthOptions& g = {},
+                                        std::vector<TruthCorner>* ambiguous = nullptr);
 
 /// One noiseless-geometry profile with seeded noise (structured light: sigma_px r(k) along the
 /// camera ray; lidar: N(0, a + b r) along the beam, then quantised).
