@@ -39,3 +39,6 @@ civnav_add_program_test(beacon_import_test SOURCES beacon_import_test.cpp
   DEPS civnav::runtime civnav::lcmtypes mrpt::obs mrpt::io)
 target_compile_definitions(beacon_import_test PRIVATE EXPORT_EXE="$<TARGET_FILE:civnav-export>")
 add_dependencies(beacon_import_test civnav-export)
+
+# civnav-sim rooms -> corner-extractor -> civnav-eval (corners) through file:// logs.
+civnav_add_program_test(rooms_programs_test SOURCES rooms_programs_test.cpp DEPS civnav::core)
