@@ -46,3 +46,6 @@ add_dependencies(beacon_import_test civnav-export)
 find_package(mrpt-maps REQUIRED)
 civnav_add_program_test(beacon_slam_programs_test SOURCES beacon_slam_test.cpp
   DEPS civnav::runtime civnav::lcmtypes mrpt::maps mrpt::io)
+
+# civnav-sim rooms -> corner-extractor -> civnav-eval (corners) through file:// logs.
+civnav_add_program_test(rooms_programs_test SOURCES rooms_programs_test.cpp DEPS civnav::core)
