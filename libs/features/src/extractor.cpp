@@ -142,17 +142,23 @@ Extractor::Extractor(const ExtractorOptions& options, const NoiseModel& noise)
     merge_threshold_ = ChiSquareQuantile(options_.merge_probability, 2);
 }
 
-SkipReason Extractor::Check(const std::vector<ProfilePoint>& profile) const {
-  for (size_t i = 1; i < profile.size(); ++i)
-    if (profile[i].column <= profile[i - 1].column) return SkipReason::kUnsortedColumns;
-  int valid = 0;
+SkipReason Extractor::Check(const std::vector<ProfilePoint>& profile, std::vector<int>* idx) const {
+  // One pass: the reasons keep their priority (unsorted columns first, then non-finite), and the
+  // valid points' indices are collected on the way (the per-point pass's input).
+  idx->clear();
+  bool unsorted = false, non_finite = false;
   const bool sl = noise_.kind == NoiseModel::Kind::kStructuredLight;
-  for (const ProfilePoint& p : profile) {
+  for (size_t i = 0; i < profile.size(); ++i) {
+    const ProfilePoint& p = profile[i];
+    if (i > 0 && p.column <= profile[i - 1].column) unsorted = true;
     if (!p.valid) continue;
-    ++valid;
-    if (!std::isfinite(p.x_m) || !std::isfinite(p.z_m)) return SkipReason::kNonFinite;
-    if (sl && !(std::isfinite(p.resolution_m) && p.resolution_m > 0)) return SkipReason::kNonFinite;
+    idx->push_back(static_cast<int>(i));
+    if (!std::isfinite(p.x_m) || !std::isfinite(p.z_m)) non_finite = true;
+    if (sl && !(std::isfinite(p.resolution_m) && p.resolution_m > 0)) non_finite = true;
   }
+  if (unsorted) return SkipReason::kUnsortedColumns;
+  if (non_finite) return SkipReason::kNonFinite;
+  const int valid = static_cast<int>(idx->size());
   if (!profile.empty() && valid == 0) return SkipReason::kAllInvalid;
   if (valid < options_.min_segment_points) return SkipReason::kTooFewPoints;
   return SkipReason::kNone;
@@ -161,7 +167,8 @@ SkipReason Extractor::Check(const std::vector<ProfilePoint>& profile) const {
 Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   Features f;
   ++summary_.profiles;
-  f.skipped = Check(profile);
+  std::vector<int>& idx = scratch_.idx;
+  f.skipped = Check(profile, &idx);
   switch (f.skipped) {
     case SkipReason::kNone:
       break;
@@ -182,10 +189,6 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   const ExtractorOptions& o = options_;
 
   // Valid points, their positions, sigmas, covariances, distances from the rays' origin.
-  std::vector<int>& idx = scratch_.idx;
-  idx.clear();
-  for (size_t i = 0; i < profile.size(); ++i)
-    if (profile[i].valid) idx.push_back(static_cast<int>(i));
   const int n = static_cast<int>(idx.size());
   std::vector<Eigen::Vector2d>& pos = scratch_.pos;
   std::vector<Eigen::Matrix2d>& cov = scratch_.cov;
@@ -224,10 +227,13 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       jump = den <= 0;
       if (!jump) geometric = na * cross / den;
     }
-    if (!jump) {
+    // dmax >= geometric >= 0 (rounding is monotone), so a step within `geometric` is no jump
+    // whatever the sigmas: the square root is taken only when it decides.
+    const double step2 = (pos[k] - pos[k - 1]).squaredNorm();
+    if (!jump && step2 > geometric * geometric) {
       const double dmax =
           geometric + ks * std::sqrt(sigma[k - 1] * sigma[k - 1] + sigma[k] * sigma[k]);
-      jump = (pos[k] - pos[k - 1]).squaredNorm() > dmax * dmax;
+      jump = step2 > dmax * dmax;
     }
     if (jump) {
       f.breakpoints.push_back({idx[k - 1], idx[k], na <= nb});
@@ -294,14 +300,18 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     // covariance from the moments (the Gauss-Newton information without the weights' own
     // dependence on alpha). Merging and boundary refinement work on these; only the final
     // segments get the full maximum-likelihood fit (FitLineFrom, started from the trial line).
-    for (int k = run.lo; k <= run.hi; ++k) weight[k] = 1.0 / cov[k].trace();
+    // (Pieces are in order and disjoint: the trace weight only for the points between them.)
+    int uncovered = run.lo;
     for (const Piece& pc : pieces) {
       const Eigen::Vector2d d = pos[pc.hi] - pos[pc.lo];
       const double len = d.norm();
       if (!(len > 0)) continue;
+      for (; uncovered < pc.lo; ++uncovered) weight[uncovered] = 1.0 / cov[uncovered].trace();
       const Eigen::Vector2d nrm(-d.y() / len, d.x() / len);
       for (int k = pc.lo; k <= pc.hi; ++k) weight[k] = 1.0 / nrm.dot(cov[k] * nrm);
+      uncovered = pc.hi + 1;
     }
+    for (; uncovered <= run.hi; ++uncovered) weight[uncovered] = 1.0 / cov[uncovered].trace();
     const Eigen::Vector2d ref = pos[run.lo];
     prefix.assign(static_cast<size_t>(run.hi - run.lo + 2), Moments{});
     for (int k = run.lo; k <= run.hi; ++k)

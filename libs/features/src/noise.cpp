@@ -35,34 +35,6 @@ Eigen::Vector2d NoiseModel::Origin() const {
   return kind == Kind::kStructuredLight ? camera_centre_m : Eigen::Vector2d::Zero();
 }
 
-double NoiseModel::Describe(const ProfilePoint& p, double* sigma,
-                            Eigen::Matrix2d* covariance) const {
-  const bool sl = kind == Kind::kStructuredLight;
-  const double rx = p.x_m - (sl ? camera_centre_m.x() : 0.0);
-  const double rz = p.z_m - (sl ? camera_centre_m.y() : 0.0);
-  const double range = std::sqrt(rx * rx + rz * rz);
-  double along;
-  if (sl) {
-    along = sigma_px * p.resolution_m;
-  } else {
-    const double s = a_m + b * range;
-    along = std::sqrt(s * s + quantisation_m * quantisation_m / 12.0);
-  }
-  double across = 1e-3 * along;
-  if (!sl && sigma_angle_rad > 0) across = std::max(across, sigma_angle_rad * range);
-  // u = ray / range, v = (-u_z, u_x): along^2 u u^T + across^2 v v^T.
-  double ux = 0, uz = 1;
-  if (range > 0) {
-    ux = rx / range;
-    uz = rz / range;
-  }
-  const double a2 = along * along, c2 = across * across;
-  const double xz = (a2 - c2) * ux * uz;
-  *covariance << a2 * ux * ux + c2 * uz * uz, xz, xz, a2 * uz * uz + c2 * ux * ux;
-  *sigma = along;
-  return range;
-}
-
 double NoiseModel::Sigma(const ProfilePoint& p) const {
   double sigma;
   Eigen::Matrix2d c;

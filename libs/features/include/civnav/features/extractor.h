@@ -126,7 +126,8 @@ class Extractor {
   const NoiseModel& noise() const { return noise_; }
 
  private:
-  SkipReason Check(const std::vector<ProfilePoint>& profile) const;
+  /// Why `profile` cannot be processed (kNone: it can); fills `idx` with its valid points' indices.
+  SkipReason Check(const std::vector<ProfilePoint>& profile, std::vector<int>* idx) const;
 
   ExtractorOptions options_;
   NoiseModel noise_;
