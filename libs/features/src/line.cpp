@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -71,25 +72,45 @@ Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
   // Gauss-Newton on the whitened residuals e_i = (n^T p_i - rho) / s_i(alpha), s_i^2 = n^T S_i n:
   // the weights depend on alpha, which the reweighted closed form ignores (and which biases it
   // by the anisotropy of the noise).
+  //
+  // Per step, in blocks of kBlock points: first the per-point terms (independent of each other,
+  // so the divisions and square roots of a block overlap; the compiler may pack them), then the
+  // sums in point order (the same operations in the same order as one loop doing both).
+  constexpr size_t kBlock = 64;
+  double jr[kBlock], ja[kBlock], ee[kBlock];
   Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
   for (int step = 0; step < 10; ++step) {
     const double ca = std::cos(line.alpha_rad), sa = std::sin(line.alpha_rad);
     nn = {ca, sa};
-    const Eigen::Vector2d t(-sa, ca);
-    info.setZero();
-    Eigen::Vector2d g = Eigen::Vector2d::Zero();
-    line.chi2 = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const Eigen::Vector2d sn = covariances[i] * nn;
-      const double inv_s2 = 1.0 / nn.dot(sn), inv_s = std::sqrt(inv_s2);
-      const double r = nn.dot(points[i]) - line.rho_m;
-      const double e = r * inv_s;
-      // de/dalpha = (t^T p) / s - r (t^T S n) / s^3
-      const Eigen::Vector2d j((t.dot(points[i]) - r * t.dot(sn) * inv_s2) * inv_s, -inv_s);
-      info += j * j.transpose();
-      g += j * e;
-      line.chi2 += e * e;
+    const double n0 = ca, n1 = sa, t0 = -sa, t1 = ca, rho = line.rho_m;
+    double i00 = 0, i01 = 0, i11 = 0, g0 = 0, g1 = 0, chi2 = 0;
+    for (size_t b = 0; b < n; b += kBlock) {
+      const size_t m = std::min(kBlock, n - b);
+      const Eigen::Vector2d* p = points + b;
+      const Eigen::Matrix2d* c = covariances + b;
+      for (size_t i = 0; i < m; ++i) {
+        // sn = S n; de/dalpha = (t^T p) / s - r (t^T S n) / s^3
+        const double sn0 = c[i](0, 0) * n0 + c[i](0, 1) * n1;
+        const double sn1 = c[i](1, 0) * n0 + c[i](1, 1) * n1;
+        const double inv_s2 = 1.0 / (n0 * sn0 + n1 * sn1), inv_s = std::sqrt(inv_s2);
+        const double px = p[i].x(), pz = p[i].y();
+        const double r = (n0 * px + n1 * pz) - rho;
+        ee[i] = r * inv_s;
+        ja[i] = ((t0 * px + t1 * pz) - r * (t0 * sn0 + t1 * sn1) * inv_s2) * inv_s;
+        jr[i] = -inv_s;
+      }
+      for (size_t i = 0; i < m; ++i) {
+        i00 += ja[i] * ja[i];
+        i01 += ja[i] * jr[i];
+        i11 += jr[i] * jr[i];
+        g0 += ja[i] * ee[i];
+        g1 += jr[i] * ee[i];
+        chi2 += ee[i] * ee[i];
+      }
     }
+    info << i00, i01, i01, i11;
+    const Eigen::Vector2d g(g0, g1);
+    line.chi2 = chi2;
     const Eigen::Vector2d delta = -info.ldlt().solve(g);
     if (!delta.allFinite()) break;
     line.alpha_rad += delta(0);
