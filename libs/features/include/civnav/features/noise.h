@@ -84,8 +84,10 @@ inline double NoiseModel::Describe(const ProfilePoint& p, double* sigma,
   // u = ray / range, v = (-u_z, u_x): along^2 u u^T + across^2 v v^T.
   double ux = 0, uz = 1;
   if (range > 0) {
-    ux = rx / range;
-    uz = rz / range;
+    // One packed division for both (the same quotients as two scalar ones).
+    const Eigen::Array2d u = Eigen::Array2d(rx, rz) / range;
+    ux = u.x();
+    uz = u.y();
   }
   const double a2 = along * along, c2 = across * across;
   const double xz = (a2 - c2) * ux * uz;
