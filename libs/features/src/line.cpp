@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace civnav::features {
 
@@ -64,6 +67,29 @@ Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, 
   return FitLineFrom(line, points, covariances, n);
 }
 
+namespace {
+
+// v[i] = 1 / v[i], root[i] = sqrt(v[i]) (after the inversion): two points per packed division
+// and square root where SSE2 is there (exactly the scalar results, IEEE rounding either way;
+// the compiler does not pack std::sqrt itself, which may set errno).
+void InverseAndRoot(double* v, double* root, size_t m) {
+  size_t i = 0;
+#ifdef __SSE2__
+  const __m128d one = _mm_set1_pd(1.0);
+  for (; i + 2 <= m; i += 2) {
+    const __m128d inv = _mm_div_pd(one, _mm_loadu_pd(v + i));
+    _mm_storeu_pd(v + i, inv);
+    _mm_storeu_pd(root + i, _mm_sqrt_pd(inv));
+  }
+#endif
+  for (; i < m; ++i) {
+    v[i] = 1.0 / v[i];
+    root[i] = std::sqrt(v[i]);
+  }
+}
+
+}  // namespace
+
 Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
                  const Eigen::Matrix2d* covariances, size_t n) {
   if (n < 2) throw std::invalid_argument("FitLineFrom: needs >= 2 points");
@@ -77,7 +103,8 @@ Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
   // so the divisions and square roots of a block overlap; the compiler may pack them), then the
   // sums in point order (the same operations in the same order as one loop doing both).
   constexpr size_t kBlock = 64;
-  double jr[kBlock], ja[kBlock], ee[kBlock];
+  double jr[kBlock], ja[kBlock], ee[kBlock], sn0[kBlock], sn1[kBlock], inv_s2[kBlock],
+      inv_s[kBlock];
   Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
   for (int step = 0; step < 10; ++step) {
     const double ca = std::cos(line.alpha_rad), sa = std::sin(line.alpha_rad);
@@ -88,16 +115,18 @@ Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
       const size_t m = std::min(kBlock, n - b);
       const Eigen::Vector2d* p = points + b;
       const Eigen::Matrix2d* c = covariances + b;
-      for (size_t i = 0; i < m; ++i) {
-        // sn = S n; de/dalpha = (t^T p) / s - r (t^T S n) / s^3
-        const double sn0 = c[i](0, 0) * n0 + c[i](0, 1) * n1;
-        const double sn1 = c[i](1, 0) * n0 + c[i](1, 1) * n1;
-        const double inv_s2 = 1.0 / (n0 * sn0 + n1 * sn1), inv_s = std::sqrt(inv_s2);
+      for (size_t i = 0; i < m; ++i) {  // sn = S n, s^2 = n^T S n
+        sn0[i] = c[i](0, 0) * n0 + c[i](0, 1) * n1;
+        sn1[i] = c[i](1, 0) * n0 + c[i](1, 1) * n1;
+        inv_s2[i] = n0 * sn0[i] + n1 * sn1[i];
+      }
+      InverseAndRoot(inv_s2, inv_s, m);
+      for (size_t i = 0; i < m; ++i) {  // de/dalpha = (t^T p) / s - r (t^T S n) / s^3
         const double px = p[i].x(), pz = p[i].y();
         const double r = (n0 * px + n1 * pz) - rho;
-        ee[i] = r * inv_s;
-        ja[i] = ((t0 * px + t1 * pz) - r * (t0 * sn0 + t1 * sn1) * inv_s2) * inv_s;
-        jr[i] = -inv_s;
+        ee[i] = r * inv_s[i];
+        ja[i] = ((t0 * px + t1 * pz) - r * (t0 * sn0[i] + t1 * sn1[i]) * inv_s2[i]) * inv_s[i];
+        jr[i] = -inv_s[i];
       }
       for (size_t i = 0; i < m; ++i) {
         i00 += ja[i] * ja[i];
