@@ -145,20 +145,21 @@ Extractor::Extractor(const ExtractorOptions& options, const NoiseModel& noise)
 SkipReason Extractor::Check(const std::vector<ProfilePoint>& profile, std::vector<int>* idx) const {
   // One pass: the reasons keep their priority (unsorted columns first, then non-finite), and the
   // valid points' indices are collected on the way (the per-point pass's input).
-  idx->clear();
+  idx->resize(profile.size());
+  int valid = 0;
   bool unsorted = false, non_finite = false;
   const bool sl = noise_.kind == NoiseModel::Kind::kStructuredLight;
   for (size_t i = 0; i < profile.size(); ++i) {
     const ProfilePoint& p = profile[i];
     if (i > 0 && p.column <= profile[i - 1].column) unsorted = true;
     if (!p.valid) continue;
-    idx->push_back(static_cast<int>(i));
+    (*idx)[valid++] = static_cast<int>(i);
     if (!std::isfinite(p.x_m) || !std::isfinite(p.z_m)) non_finite = true;
     if (sl && !(std::isfinite(p.resolution_m) && p.resolution_m > 0)) non_finite = true;
   }
   if (unsorted) return SkipReason::kUnsortedColumns;
+  idx->resize(valid);
   if (non_finite) return SkipReason::kNonFinite;
-  const int valid = static_cast<int>(idx->size());
   if (!profile.empty() && valid == 0) return SkipReason::kAllInvalid;
   if (valid < options_.min_segment_points) return SkipReason::kTooFewPoints;
   return SkipReason::kNone;

@@ -14,10 +14,14 @@ namespace civnav::features {
 Eigen::Vector2d Line::Normal() const { return {std::cos(alpha_rad), std::sin(alpha_rad)}; }
 Eigen::Vector2d Line::Direction() const { return {-std::sin(alpha_rad), std::cos(alpha_rad)}; }
 double Line::Distance(const Eigen::Vector2d& p) const { return Normal().dot(p) - rho_m; }
-Eigen::Vector2d Line::Project(const Eigen::Vector2d& p) const { return p - Distance(p) * Normal(); }
+Eigen::Vector2d Line::Project(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2d nn = Normal();  // once (Distance's own)
+  return p - (nn.dot(p) - rho_m) * nn;
+}
 
 double WrapAngle(double a) {
-  a = std::remainder(a, 2 * M_PI);  // [-pi, pi]
+  if (a > -M_PI && a <= M_PI) return a;  // what remainder gives there (exact), without the call
+  a = std::remainder(a, 2 * M_PI);       // [-pi, pi]
   return a <= -M_PI ? a + 2 * M_PI : a;
 }
 
