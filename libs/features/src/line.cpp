@@ -2,18 +2,26 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace civnav::features {
 
 Eigen::Vector2d Line::Normal() const { return {std::cos(alpha_rad), std::sin(alpha_rad)}; }
 Eigen::Vector2d Line::Direction() const { return {-std::sin(alpha_rad), std::cos(alpha_rad)}; }
 double Line::Distance(const Eigen::Vector2d& p) const { return Normal().dot(p) - rho_m; }
-Eigen::Vector2d Line::Project(const Eigen::Vector2d& p) const { return p - Distance(p) * Normal(); }
+Eigen::Vector2d Line::Project(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2d nn = Normal();  // once (Distance's own)
+  return p - (nn.dot(p) - rho_m) * nn;
+}
 
 double WrapAngle(double a) {
-  a = std::remainder(a, 2 * M_PI);  // [-pi, pi]
+  if (a > -M_PI && a <= M_PI) return a;  // what remainder gives there (exact), without the call
+  a = std::remainder(a, 2 * M_PI);       // [-pi, pi]
   return a <= -M_PI ? a + 2 * M_PI : a;
 }
 
@@ -63,6 +71,29 @@ Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, 
   return FitLineFrom(line, points, covariances, n);
 }
 
+namespace {
+
+// v[i] = 1 / v[i], root[i] = sqrt(v[i]) (after the inversion): two points per packed division
+// and square root where SSE2 is there (exactly the scalar results, IEEE rounding either way;
+// the compiler does not pack std::sqrt itself, which may set errno).
+void InverseAndRoot(double* v, double* root, size_t m) {
+  size_t i = 0;
+#ifdef __SSE2__
+  const __m128d one = _mm_set1_pd(1.0);
+  for (; i + 2 <= m; i += 2) {
+    const __m128d inv = _mm_div_pd(one, _mm_loadu_pd(v + i));
+    _mm_storeu_pd(v + i, inv);
+    _mm_storeu_pd(root + i, _mm_sqrt_pd(inv));
+  }
+#endif
+  for (; i < m; ++i) {
+    v[i] = 1.0 / v[i];
+    root[i] = std::sqrt(v[i]);
+  }
+}
+
+}  // namespace
+
 Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
                  const Eigen::Matrix2d* covariances, size_t n) {
   if (n < 2) throw std::invalid_argument("FitLineFrom: needs >= 2 points");
@@ -71,25 +102,48 @@ Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
   // Gauss-Newton on the whitened residuals e_i = (n^T p_i - rho) / s_i(alpha), s_i^2 = n^T S_i n:
   // the weights depend on alpha, which the reweighted closed form ignores (and which biases it
   // by the anisotropy of the noise).
+  //
+  // Per step, in blocks of kBlock points: first the per-point terms (independent of each other,
+  // so the divisions and square roots of a block overlap; the compiler may pack them), then the
+  // sums in point order (the same operations in the same order as one loop doing both).
+  constexpr size_t kBlock = 64;
+  double jr[kBlock], ja[kBlock], ee[kBlock], sn0[kBlock], sn1[kBlock], inv_s2[kBlock],
+      inv_s[kBlock];
   Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
   for (int step = 0; step < 10; ++step) {
     const double ca = std::cos(line.alpha_rad), sa = std::sin(line.alpha_rad);
     nn = {ca, sa};
-    const Eigen::Vector2d t(-sa, ca);
-    info.setZero();
-    Eigen::Vector2d g = Eigen::Vector2d::Zero();
-    line.chi2 = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const Eigen::Vector2d sn = covariances[i] * nn;
-      const double inv_s2 = 1.0 / nn.dot(sn), inv_s = std::sqrt(inv_s2);
-      const double r = nn.dot(points[i]) - line.rho_m;
-      const double e = r * inv_s;
-      // de/dalpha = (t^T p) / s - r (t^T S n) / s^3
-      const Eigen::Vector2d j((t.dot(points[i]) - r * t.dot(sn) * inv_s2) * inv_s, -inv_s);
-      info += j * j.transpose();
-      g += j * e;
-      line.chi2 += e * e;
+    const double n0 = ca, n1 = sa, t0 = -sa, t1 = ca, rho = line.rho_m;
+    double i00 = 0, i01 = 0, i11 = 0, g0 = 0, g1 = 0, chi2 = 0;
+    for (size_t b = 0; b < n; b += kBlock) {
+      const size_t m = std::min(kBlock, n - b);
+      const Eigen::Vector2d* p = points + b;
+      const Eigen::Matrix2d* c = covariances + b;
+      for (size_t i = 0; i < m; ++i) {  // sn = S n, s^2 = n^T S n
+        sn0[i] = c[i](0, 0) * n0 + c[i](0, 1) * n1;
+        sn1[i] = c[i](1, 0) * n0 + c[i](1, 1) * n1;
+        inv_s2[i] = n0 * sn0[i] + n1 * sn1[i];
+      }
+      InverseAndRoot(inv_s2, inv_s, m);
+      for (size_t i = 0; i < m; ++i) {  // de/dalpha = (t^T p) / s - r (t^T S n) / s^3
+        const double px = p[i].x(), pz = p[i].y();
+        const double r = (n0 * px + n1 * pz) - rho;
+        ee[i] = r * inv_s[i];
+        ja[i] = ((t0 * px + t1 * pz) - r * (t0 * sn0[i] + t1 * sn1[i]) * inv_s2[i]) * inv_s[i];
+        jr[i] = -inv_s[i];
+      }
+      for (size_t i = 0; i < m; ++i) {
+        i00 += ja[i] * ja[i];
+        i01 += ja[i] * jr[i];
+        i11 += jr[i] * jr[i];
+        g0 += ja[i] * ee[i];
+        g1 += jr[i] * ee[i];
+        chi2 += ee[i] * ee[i];
+      }
     }
+    info << i00, i01, i01, i11;
+    const Eigen::Vector2d g(g0, g1);
+    line.chi2 = chi2;
     const Eigen::Vector2d delta = -info.ldlt().solve(g);
     if (!delta.allFinite()) break;
     line.alpha_rad += delta(0);
