@@ -300,10 +300,10 @@ TEST_P(SimulatedLog, EveryBeaconMappedAndOnePosePerOdometryStep) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BeaconSlamProgram, SimulatedLog,
-                         // walkers: beacons 0, 4 and 14 converge on their mirror images
-                         // about the first lane (docs/beacons.md), so no beacon bound yet.
+                         // walkers: beacons 0, 4 and 14 were on their mirror images before
+                         // the odometry-frame mirror decision (docs/beacons.md).
                          ::testing::Values(Scenario{"beacons_plaza_like.ini", 0.5, 1.0, 0.6, false},
-                                           Scenario{"beacons_walkers.ini", -1, -1, 0.6, true}),
+                                           Scenario{"beacons_walkers.ini", 0.5, 1.0, 0.6, true}),
                          [](const ::testing::TestParamInfo<Scenario>& info) {
                            std::string name = info.param.file;  // beacons_<name>.ini
                            return name.substr(8, name.size() - 12);

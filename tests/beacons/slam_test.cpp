@@ -7,6 +7,8 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <random>
+#include <vector>
 
 #include "beacon_sim.h"
 
@@ -186,6 +188,58 @@ TEST(BeaconSlam, StraightApproachIsAmbiguousUntilTheTurn) {
   EXPECT_LT(e.minority_share, 0.05);
   EXPECT_NEAR(e.x, bx, 0.3);
   EXPECT_NEAR(e.y, by, 0.3);
+}
+
+// Twelve beacons on both sides of a straight 24 m lane, each ranged only within 16 m, so all are
+// initialised with two mirror images, and those near the lane's start are out of range when the
+// path turns. Drawing the image per particle and letting the weights decide leaves some beacons on
+// their mirror images (2^12 combinations for 100 particles, and resampling at the turn fixes the
+// out-of-range ones at random); the odometry-frame samples decide each beacon instead.
+TEST(BeaconSlam, ManyMirrorAmbiguitiesAreAllDecidedAfterTheTurn) {
+  std::vector<SimBeacon> beacons;
+  for (int k = 0; k < 12; ++k) {
+    const double y = (k % 2 == 0 ? 1.0 : -1.0) * (3.0 + 0.5 * k);
+    beacons.push_back(SimBeacon{k, 2.0 * k, y});
+  }
+  BeaconSlam slam(Settings(100));
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  double x = 0.0, y = 0.0, theta = 0.0;
+  int64_t t = 0;
+  auto ranges = [&] {
+    std::vector<RangeReading> r;
+    for (const SimBeacon& b : beacons) {
+      const double d = std::hypot(b.x - x, b.y - y);
+      if (d < 16.0) r.push_back({b.id, d + noise(rng)});
+    }
+    slam.Ranges(++t, r);
+  };
+  auto drive = [&](int steps) {  // 0.2 m per step along the heading
+    for (int i = 0; i < steps; ++i) {
+      slam.Odometry(++t, 0.2, 0.0, 0.0);
+      x += 0.2 * std::cos(theta), y += 0.2 * std::sin(theta);
+      ranges();
+    }
+  };
+  auto turn = [&](double angle) {  // in 0.1 rad steps
+    const int n = static_cast<int>(std::lround(std::fabs(angle) / 0.1));
+    for (int i = 0; i < n; ++i) slam.Odometry(++t, 0.0, 0.0, angle / n);
+    theta += angle;
+  };
+  drive(120);  // x: 0 -> 24
+  turn(M_PI / 2);
+  drive(40);  // y: 0 -> 8
+  turn(M_PI / 2);
+  drive(120);  // back along y = 8
+  const auto map = slam.Map();
+  ASSERT_EQ(map.size(), beacons.size());
+  for (const auto& e : map) {
+    EXPECT_NE(e.state, BeaconState::kGathering) << e.id;
+    EXPECT_NE(e.state, BeaconState::kAmbiguous) << e.id;
+    EXPECT_LT(std::hypot(e.x - beacons[e.id].x, e.y - beacons[e.id].y), 0.5) << e.id;
+  }
+  EXPECT_LT(MaxError(slam, beacons), 0.5);
+  EXPECT_GE(slam.counters().mirrors_decided, 1u);
 }
 
 TEST(BeaconSlam, BadInputIsCountedAndNeverReachesTheFilter) {

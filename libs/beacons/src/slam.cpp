@@ -54,6 +54,9 @@ Pose2 Compose(const Pose2& a, double dx, double dy, double dtheta) {
 struct RangeJob {
   uint32_t index = 0;
   bool init = false;  ///< seed the beacon from `result`; else update it
+  /// With `init`: the mirror image (0 or 1) the odometry-frame samples decided. Particles holding
+  /// it update their beacon; the others are re-seeded from `result` (-1: seed every particle).
+  int keep = -1;
   TrilaterationResult result;
   Pose2 odom;  ///< odometry-frame pose the hypotheses are relative to
 };
@@ -63,7 +66,8 @@ struct RangeJob {
 struct BeaconSlam::Track {
   int32_t id = 0;
   bool seeded = false;  ///< in every particle's map
-  int hypotheses = 0;
+  int hypotheses = 0;   ///< 2 while the mirror images are undecided in the odometry frame
+  std::array<BeaconHypothesis, 2> mirrors{};  ///< the two images at seeding (odometry frame)
   uint64_t ranges = 0;
   std::deque<RangeSample> samples;
 };
@@ -157,8 +161,9 @@ class BeaconSlam::Particles
  public:
   /// Seeds `job`'s beacon in particle `p` (index `particle`) from its odometry-frame hypotheses.
   void Seed(ParticleState& p, size_t particle, const RangeJob& job) {
-    const int k = job.result.count == 2 ? static_cast<int>((particle + rng()) & 1u) : 0;
-    const BeaconHypothesis& h = job.result.hypotheses[k];
+    const int k =
+        job.result.count == 2 ? static_cast<int>((particle + rng()) & 1u) : std::max(job.keep, 0);
+    const BeaconHypothesis& h = job.result.hypotheses[job.result.count == 2 ? k : 0];
     // Odometry frame -> this particle's map frame: world_T_particle * odom_T_robot^-1.
     const double dth = p.pose.theta - job.odom.theta;
     const double c0 = std::cos(job.odom.theta), s0 = std::sin(job.odom.theta);
@@ -196,11 +201,16 @@ class BeaconSlam::Particles
       double log_w = 0.0;
       for (size_t j = 0; j < jobs.size(); ++j) {
         const RangeJob& job = jobs[j];
+        const Beacon* prior = batch ? priors_[i] : nullptr;
         if (job.init) {
-          Seed(p, i, job);
-          continue;
+          prior = job.keep >= 0 ? store.Get(p.map, job.index) : nullptr;
+          if (prior == nullptr || prior->hypothesis != job.keep) {
+            Seed(p, i, job);
+            continue;
+          }
+        } else if (!batch) {
+          prior = store.Get(p.map, job.index);
         }
-        const Beacon* prior = batch ? priors_[i] : store.Get(p.map, job.index);
         if (prior == nullptr) continue;
         if (cm.enabled) {  // process noise of the calibration between range updates
           p.cal.s_ss += cm.scale_walk_sigma * cm.scale_walk_sigma;
@@ -416,7 +426,34 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
     ++t.ranges;
     RangeJob job;
     job.index = index;
-    if (!t.seeded) {
+    if (t.seeded && t.hypotheses == 2) {
+      // Undecided mirror images: the particles' weights alone cannot be trusted to pick them
+      // (k such beacons need 2^k particles to hold every combination, and a beacon out of range
+      // while the weights select on others is fixed at random by resampling). The odometry-frame
+      // samples keep gathering; once they decide, particles on the other image are re-seeded.
+      t.samples.push_back(RangeSample{odom_.x, odom_.y, r.range_m});
+      while (static_cast<int>(t.samples.size()) > settings_.init_max_samples) {
+        t.samples.pop_front();
+      }
+      // Overriding the particles' choice needs a stronger decision than initialising: 4x the gap
+      // (with 15 % NLOS ranges the plain gap can pick the wrong image: HeavyTailsSurvive...).
+      TrilaterationOptions strict = settings_.init;
+      strict.decide_chi2 *= 4.0;
+      const TrilaterationResult d =
+          Trilaterate(std::vector<RangeSample>(t.samples.begin(), t.samples.end()), strict);
+      if (d.status == TrilaterationStatus::kUnique) {
+        const BeaconHypothesis& h = d.hypotheses[0];
+        const double d0 = std::hypot(h.x - t.mirrors[0].x, h.y - t.mirrors[0].y);
+        const double d1 = std::hypot(h.x - t.mirrors[1].x, h.y - t.mirrors[1].y);
+        job.init = true;
+        job.keep = d1 < d0 ? 1 : 0;
+        job.result = d;
+        job.odom = odom_;
+        t.hypotheses = 1;
+        t.samples.clear();
+        ++counters_.mirrors_decided;
+      }
+    } else if (!t.seeded) {
       t.samples.push_back(RangeSample{odom_.x, odom_.y, r.range_m});
       while (static_cast<int>(t.samples.size()) > settings_.init_max_samples) {
         t.samples.pop_front();
@@ -431,7 +468,8 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
       job.odom = odom_;
       t.seeded = true;
       t.hypotheses = job.result.count;
-      t.samples.clear();
+      t.mirrors = job.result.hypotheses;
+      if (t.hypotheses != 2) t.samples.clear();
       ++counters_.beacons_initialised;
     }
     mrpt::obs::CObservationBeaconRanges::TMeasurement m;

@@ -113,6 +113,16 @@ bool Covariance(const Fit& f, BeaconHypothesis& h) {
   return std::isfinite(h.sxx) && std::isfinite(h.syy);
 }
 
+double CappedCost(const std::vector<RangeSample>& s, const Fit& f, const TrilaterationOptions& o) {
+  double c = 0.0;
+  for (const RangeSample& r : s) {
+    const double dx = f.x - r.x, dy = f.y - r.y;
+    const double e = (std::sqrt(dx * dx + dy * dy + o.dz_m * o.dz_m) - r.range_m) / o.sigma_m;
+    c += std::min(e * e, 9.0);
+  }
+  return c;
+}
+
 double MaxSigma(const BeaconHypothesis& h) {
   const double tr = h.sxx + h.syy, det = h.sxx * h.syy - h.sxy * h.sxy;
   const double l = 0.5 * tr + std::sqrt(std::max(0.25 * tr * tr - det, 0.0));
@@ -180,7 +190,10 @@ TrilaterationResult Solve(const std::vector<RangeSample>& samples, const Trilate
   res.status = TrilaterationStatus::kUnique;
   const bool distinct = fits[1].ok && std::hypot(fits[1].x - fits[0].x, fits[1].y - fits[0].y) >
                                           std::max(3.0 * MaxSigma(best), 3.0 * o.sigma_m);
-  if (distinct && fits[1].chi2 - fits[0].chi2 < o.decide_chi2 && Covariance(fits[1], other) &&
+  // The mirror is decided on residuals capped at 3 sigma: a few non-line-of-sight ranges must not
+  // pick the wrong image (they may, with the plain chi-square, by more than decide_chi2).
+  const double gap = CappedCost(samples, fits[1], o) - CappedCost(samples, fits[0], o);
+  if (distinct && gap < o.decide_chi2 && Covariance(fits[1], other) &&
       MaxSigma(other) <= o.max_sigma_m) {
     res.hypotheses[1] = other;
     res.count = 2;

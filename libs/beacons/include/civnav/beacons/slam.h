@@ -58,6 +58,8 @@ struct Counters {
   uint64_t nonfinite_range = 0, bad_range = 0, unknown_beacon = 0;
   uint64_t steps = 0, resamplings = 0, beacons_initialised = 0, weight_resets = 0;
   uint64_t outliers = 0;  ///< particle-range pairs judged outliers (not a rejection of input)
+  /// Mirror images decided by the odometry-frame samples (particles on the other re-seeded).
+  uint64_t mirrors_decided = 0;
 };
 
 class BeaconSlam {
