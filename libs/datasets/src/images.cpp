@@ -111,6 +111,11 @@ struct ImageSequence::Impl {
   int64_t video_frame = 0;
 };
 
+// Videos are read through FFmpeg only: OpenCV's other backends (GStreamer first) are tried in turn
+// on a file FFmpeg refuses, and they load plugins that leak (LeakSanitizer reports libusb's device
+// list) and print errors for what is simply not a video.
+constexpr int kVideoBackend = cv::CAP_FFMPEG;
+
 ImageSequence::ImageSequence(const std::vector<std::string>& inputs, bool decode)
     : impl_(std::make_unique<Impl>()) {
   impl_->decode = decode;
@@ -129,7 +134,7 @@ ImageSequence::ImageSequence(const std::vector<std::string>& inputs, bool decode
         cv::VideoCapture probe;
         bool opened = false;
         try {
-          opened = probe.open(in);
+          opened = probe.open(in, kVideoBackend);
         } catch (const cv::Exception&) {
           opened = false;
         }
@@ -168,7 +173,7 @@ ImageSequence::Status ImageSequence::Next(ImageRecord* out, std::string* why) {
       s.video_frame = 0;
       bool opened = false;
       try {
-        opened = s.video.open(item.path.string());
+        opened = s.video.open(item.path.string(), kVideoBackend);
       } catch (const cv::Exception&) {
         opened = false;
       }
