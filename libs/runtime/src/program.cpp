@@ -55,7 +55,6 @@ std::string Number(double x, int digits = 6) {
   return buf;
 }
 
-// FNV-1a, 64 bits.
 // The fingerprint of a message for the duplicate check. Four independent multiply-xor lanes over
 // 8-byte words (a byte-wise FNV-1a takes about 1 ms per 0.9 MB camera image, 3% of a core at
 // 30 Hz), the tail byte by byte, then each lane through splitmix64's finaliser and the size mixed
