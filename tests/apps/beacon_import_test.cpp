@@ -29,6 +29,7 @@
 
 #include "apps_test_util.h"
 #include "civnav/runtime/validate.h"
+#include "log_events.h"
 
 namespace civnav {
 namespace {
@@ -37,24 +38,9 @@ using apps_test::Dir;
 using apps_test::RunCmd;
 using apps_test::WriteText;
 
-// The events of a log, in file order.
-struct Event {
-  int64_t timestamp;
-  std::string channel;
-  std::vector<uint8_t> data;
-};
+using apps_test::Event;
 
-std::vector<Event> ReadLog(const std::string& path) {
-  std::vector<Event> out;
-  lcm::LogFile log(path, "r");
-  EXPECT_TRUE(log.good()) << path;
-  if (!log.good()) return out;
-  for (const lcm::LogEvent* e = log.readNextEvent(); e; e = log.readNextEvent()) {
-    const auto* p = static_cast<const uint8_t*>(e->data);
-    out.push_back({e->timestamp, e->channel, std::vector<uint8_t>(p, p + e->datalen)});
-  }
-  return out;
-}
+std::vector<Event> ReadLog(const std::string& path) { return apps_test::ReadEvents(path); }
 
 template <class T>
 std::vector<T> Decode(const std::vector<Event>& events, const std::string& channel) {

@@ -23,6 +23,7 @@
 
 #include "apps_test_util.h"
 #include "civnav/runtime/validate.h"
+#include "log_events.h"
 
 namespace civnav {
 namespace {
@@ -32,23 +33,8 @@ using apps_test::ReadText;
 using apps_test::RunCmd;
 using apps_test::WriteText;
 
-struct Event {
-  int64_t timestamp;
-  std::string channel;
-  std::vector<uint8_t> data;
-};
-
-std::vector<Event> ReadEvents(const std::string& path) {
-  std::vector<Event> out;
-  lcm::LogFile log(path, "r");
-  EXPECT_TRUE(log.good()) << path;
-  if (!log.good()) return out;
-  for (const lcm::LogEvent* e = log.readNextEvent(); e; e = log.readNextEvent()) {
-    const auto* p = static_cast<const uint8_t*>(e->data);
-    out.push_back({e->timestamp, e->channel, std::vector<uint8_t>(p, p + e->datalen)});
-  }
-  return out;
-}
+using apps_test::Event;
+using apps_test::ReadEvents;
 
 // Every message on `channel`, decoded exactly and valid (so finite).
 template <class T>
