@@ -57,6 +57,12 @@ CornerSettings LoadCornerSettings(const Config& c) {
       c.GetDoubleOr(k, "min_arm_length_m", o.min_arm_length_m, Bounds::NonNegative());
   o.max_corner_gap_m = c.GetDoubleOr(k, "max_corner_gap_m", o.max_corner_gap_m, Bounds::Positive());
   o.occlusion_corners = c.GetBoolOr(k, "occlusion_corners", o.occlusion_corners);
+  o.break_column_gap =
+      static_cast<int>(c.GetIntOr(k, "break_column_gap", o.break_column_gap, 0, 100000));
+  o.occlusion_jump_sigma =
+      c.GetDoubleOr(k, "occlusion_jump_sigma", o.occlusion_jump_sigma, Bounds::NonNegative());
+  o.occlusion_min_incidence_rad =
+      deg * c.GetDoubleOr(k, "occlusion_min_incidence_deg", 0.0, Bounds{0, 90, false, true});
   if (!o.IsValid(&error)) c.Fail(k, "", error);
   return s;
 }

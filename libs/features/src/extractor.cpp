@@ -112,6 +112,14 @@ bool ExtractorOptions::IsValid(std::string* error) const {
       << ", must be in (0, pi/2)";
   } else if (!finite_nonneg(min_arm_length_m)) {
     m << "ExtractorOptions::min_arm_length_m = " << min_arm_length_m << ", must be finite and >= 0";
+  } else if (break_column_gap < 0) {
+    m << "ExtractorOptions::break_column_gap = " << break_column_gap << ", must be >= 0";
+  } else if (!finite_nonneg(occlusion_jump_sigma)) {
+    m << "ExtractorOptions::occlusion_jump_sigma = " << occlusion_jump_sigma
+      << ", must be finite and >= 0";
+  } else if (!(occlusion_min_incidence_rad >= 0 && occlusion_min_incidence_rad < M_PI / 2)) {
+    m << "ExtractorOptions::occlusion_min_incidence_rad = " << occlusion_min_incidence_rad
+      << ", must be in [0, pi/2)";
   } else if (!(std::isfinite(max_corner_gap_m) && max_corner_gap_m > 0)) {
     m << "ExtractorOptions::max_corner_gap_m = " << max_corner_gap_m << ", must be finite and > 0";
   } else {
@@ -236,6 +244,9 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
           geometric + ks * std::sqrt(sigma[k - 1] * sigma[k - 1] + sigma[k] * sigma[k]);
       jump = step2 > dmax * dmax;
     }
+    if (!jump && o.break_column_gap > 0 &&
+        profile[idx[k]].column - profile[idx[k - 1]].column > o.break_column_gap + 1)
+      jump = true;
     if (jump) {
       f.breakpoints.push_back({idx[k - 1], idx[k], na <= nb});
       runs.push_back({run_lo, k - 1});
@@ -440,11 +451,29 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     (wild_first ? c.segment2 : c.segment1) = seg;
     return c;
   };
+  // Is the jump from near point k (on segment seg) to far point k_far an occluding edge? The far
+  // side must be farther by occlusion_jump_sigma (range difference against its sigma), and the
+  // near side's line must meet the ray to k at occlusion_min_incidence or more.
+  const double sin_incidence = std::sin(o.occlusion_min_incidence_rad);
+  auto occluding = [&](int k, int k_far, int seg) {
+    const double dr = range[k_far] - range[k];
+    if (o.occlusion_jump_sigma > 0 &&
+        !(dr > o.occlusion_jump_sigma *
+                   std::sqrt(sigma[k] * sigma[k] + sigma[k_far] * sigma[k_far])))
+      return false;
+    if (o.occlusion_min_incidence_rad > 0) {
+      // |sin| of the angle between the line and the ray o -> p_k: |t x (p_k - o)| / |p_k - o|.
+      const Eigen::Vector2d t = f.segments[seg].line.Direction(), ray = pos[k] - origin;
+      if (std::abs(t.x() * ray.y() - t.y() * ray.x()) < sin_incidence * range[k]) return false;
+    }
+    return true;
+  };
   for (size_t r = 0; r < runs.size(); ++r) {
     const auto [s0, s1] = run_segments[r];
     // The jump before this run, near side after it (this run's first point).
     if (o.occlusion_corners && r > 0 && !f.breakpoints[r - 1].near_before && s1 > s0 &&
-        seg_range[s0].first == runs[r].lo && f.segments[s0].Length() >= o.min_arm_length_m) {
+        seg_range[s0].first == runs[r].lo && f.segments[s0].Length() >= o.min_arm_length_m &&
+        occluding(runs[r].lo, runs[r].lo - 1, s0)) {
       f.corners.push_back(occlusion(runs[r].lo, runs[r].lo + 1, s0, true));
     }
     for (int s = s0; s + 1 < s1; ++s) {
@@ -477,7 +506,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     // The jump after this run, near side before it (this run's last point).
     if (o.occlusion_corners && r + 1 < runs.size() && f.breakpoints[r].near_before && s1 > s0 &&
         seg_range[s1 - 1].second == runs[r].hi &&
-        f.segments[s1 - 1].Length() >= o.min_arm_length_m) {
+        f.segments[s1 - 1].Length() >= o.min_arm_length_m &&
+        occluding(runs[r].hi, runs[r].hi + 1, s1 - 1)) {
       f.corners.push_back(occlusion(runs[r].hi, runs[r].hi - 1, s1 - 1, false));
     }
   }

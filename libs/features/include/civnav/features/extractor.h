@@ -53,6 +53,17 @@ struct ExtractorOptions {
   double min_arm_length_m = 0.05;                     ///< >= 0
   double max_corner_gap_m = 0.2;                      ///< > 0
   bool occlusion_corners = true;
+  /// Consecutive valid points more than this many columns apart (a run of columns without a
+  /// return between them) are a breakpoint whatever their positions: the surface between is not
+  /// seen. 0: off (only the geometric rule).
+  int break_column_gap = 0;
+  /// An occlusion corner needs its far side farther than the near side by more than this many
+  /// sigma of the range difference (sqrt(sigma_near^2 + sigma_far^2)); 0: any farther side.
+  double occlusion_jump_sigma = 0;
+  /// No occlusion corner whose visible line meets the ray to the corner at less than this
+  /// (radians; a wall seen at grazing incidence, cut into pieces by the breakpoint rule, is no
+  /// occluding edge); 0: off.
+  double occlusion_min_incidence_rad = 0;
 
   bool IsValid(std::string* error) const;
 };
