@@ -61,6 +61,8 @@ CornerSettings LoadCornerSettings(const Config& c) {
       static_cast<int>(c.GetIntOr(k, "break_column_gap", o.break_column_gap, 0, 100000));
   o.occlusion_jump_sigma =
       c.GetDoubleOr(k, "occlusion_jump_sigma", o.occlusion_jump_sigma, Bounds::NonNegative());
+  o.drop_short_inner_pieces =
+      c.GetBoolOr(k, "drop_short_inner_pieces", o.drop_short_inner_pieces);
   o.occlusion_min_incidence_rad =
       deg * c.GetDoubleOr(k, "occlusion_min_incidence_deg", 0.0, Bounds{0, 90, false, true});
   if (!o.IsValid(&error)) c.Fail(k, "", error);

@@ -363,6 +363,20 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       segs.erase(segs.begin() + best + 1);
       segs[best] = m;
     }
+    // A piece shorter than min_arm_length_m between two others (IEPF split twice near one
+    // corner) can make no corner and keeps its neighbours from making one: with
+    // drop_short_inner_pieces its points go to the boundary refinement of its neighbours.
+    if (o.drop_short_inner_pieces) {
+      for (size_t p = 1; p + 1 < segs.size();) {
+        if (segs[p].Length() < o.min_arm_length_m &&
+            pieces[p + 1].lo - pieces[p - 1].hi - 1 <= o.refine_window) {
+          segs.erase(segs.begin() + p);
+          pieces.erase(pieces.begin() + p);
+        } else {
+          ++p;
+        }
+      }
+    }
     // Boundary refinement: the split point of IEPF is the point farthest from a chord, not
     // necessarily the corner. Each boundary between adjacent pieces moves to the split k (within
     // refine_window points) that minimises the whitened squared distances of the points between
@@ -431,19 +445,43 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   // 4. Corners, in column order: occlusion corners at run starts, intersections inside runs,
   // occlusion corners at run ends.
   const double sin_min = std::sin(o.min_corner_angle_rad);
-  // A one-line corner at the near side's end point k (k_in its neighbour in the run) on segment
+  // A one-line corner at the near side's end (point k, k_in its neighbour in the run) on segment
   // seg; `wild_first`: the hidden side is theta1 (the near side follows the jump). The true edge
-  // lies somewhere in the gap before the next ray: along the line, the variance gets the second
-  // moment gap^2/3 of a uniform offset in [0, gap], gap = the spacing |p_k - p_k_in|.
+  // lies on the line somewhere between ray k and the next column's ray (a uniform offset), and
+  // both sensors' noise is along their rays, so the ray directions are known: the corner is the
+  // line's intersection with the ray half a column past ray k (the angular step per column from
+  // rays k and k_in), its covariance the line's covariance propagated to that intersection plus
+  // g^2/12 along the line, g the line's length between ray k and the next column's ray.
   auto occlusion = [&](int k, int k_in, int seg, bool wild_first) {
     const Segment& s = f.segments[seg];
     Corner c;
     c.kind = Corner::kOcclusion;
-    c.position = pos[k];
+    const Eigen::Vector2d uk = (pos[k] - origin) / range[k];
+    const Eigen::Vector2d ui = (pos[k_in] - origin) / range[k_in];
+    const double cross = ui.x() * uk.y() - ui.y() * uk.x();
+    const double columns = std::max(1, std::abs(profile[idx[k]].column - profile[idx[k_in]].column));
+    const double step = std::atan2(std::abs(cross), ui.dot(uk)) / columns;  // per column
+    const double sign = cross >= 0 ? 1.0 : -1.0;  // rays turn from k_in to k this way
+    // The line's intersection with the ray o + s u, its s and ds/d(alpha, rho).
+    const Eigen::Vector2d nrm = s.line.Normal(), t = s.line.Direction();
+    auto on_ray = [&](double turn, Eigen::Vector2d* p, Eigen::RowVector2d* ds) {
+      const double ct = std::cos(turn), st = std::sin(turn);
+      const Eigen::Vector2d u(ct * uk.x() - st * uk.y(), st * uk.x() + ct * uk.y());
+      const double nu = nrm.dot(u), num = s.line.rho_m - nrm.dot(origin);
+      const double sr = num / nu;
+      *p = origin + sr * u;
+      if (ds) *ds << (-t.dot(origin) * nu - num * t.dot(u)) / (nu * nu), 1.0 / nu;
+      return u;
+    };
+    Eigen::Vector2d p_edge, p_k;
+    Eigen::RowVector2d ds;
+    const Eigen::Vector2d u = on_ray(0.5 * sign * step, &c.position, &ds);
+    on_ray(0.0, &p_k, nullptr);
+    on_ray(sign * step, &p_edge, nullptr);
+    const double g = (p_edge - p_k).norm();
+    const Eigen::Matrix2d jc = u * ds * s.line.covariance * ds.transpose() * u.transpose();
+    c.covariance.topLeftCorner<2, 2>() = jc + g * g / 12.0 * t * t.transpose();
     const double theta = LeavingAngle(s.line, c.position, wild_first ? s.end : s.start);
-    const Eigen::Vector2d t = s.line.Direction();
-    const double gap2 = (pos[k] - pos[k_in]).squaredNorm();
-    c.covariance.topLeftCorner<2, 2>() = cov[k] + gap2 / 3.0 * t * t.transpose();
     const int a = wild_first ? 3 : 2;  // the visible angle's row
     c.covariance(a, a) = s.line.covariance(0, 0);
     (wild_first ? c.theta2_rad : c.theta1_rad) = theta;

@@ -64,6 +64,10 @@ struct ExtractorOptions {
   /// (radians; a wall seen at grazing incidence, cut into pieces by the breakpoint rule, is no
   /// occluding edge); 0: off.
   double occlusion_min_incidence_rad = 0;
+  /// Drop a piece shorter than min_arm_length_m between two pieces of its run (within
+  /// refine_window points of both) before the boundary refinement, which then shares its points
+  /// between the two.
+  bool drop_short_inner_pieces = false;
 
   bool IsValid(std::string* error) const;
 };
