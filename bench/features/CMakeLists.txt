@@ -6,5 +6,3 @@ target_include_directories(civnav_corners_bench PRIVATE ${PROJECT_SOURCE_DIR}/te
 target_compile_definitions(civnav_corners_bench PRIVATE CIVNAV_DATA_DIR="${CIVNAV_DATA_DIR}")
 target_link_libraries(civnav_corners_bench PRIVATE civnav::features civnav::sim civnav::datasets
   benchmark::benchmark)
-add_executable(zz_ana /tmp/wtc/ana/ana.cpp)
-target_link_libraries(zz_ana PRIVATE civnav::features civnav::sim civnav::eval civnav::core)
