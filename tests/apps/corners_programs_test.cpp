@@ -295,7 +295,9 @@ TEST(CornerPrograms, ShippedConfigsLoadAndMistakesStopAtStart) {
         << c << ": " << out;
   }
   std::string text = ReadText(Source("config/corners_lidar.ini"));
-  text.replace(text.find("split_c = 5"), 7, "split_k");
+  const size_t key = text.find("\nsplit_c = ");
+  ASSERT_NE(key, std::string::npos);
+  text.replace(key + 1, 7, "split_k");
   WriteText(d / "typo.ini", text);
   std::string out;
   EXPECT_EQ(RunCmd(ExtractorCmd(d / "typo.ini", d / "in.lcmlog", d / "o.lcmlog", d / "r"), &out),

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 namespace civnav::features {
 namespace {
@@ -70,6 +71,41 @@ TEST(LoadCornerSettings, MistakesNameFileSectionAndKey) {
                 .find("corners.ini: [noise]"),
             std::string::npos);
   EXPECT_EQ(Error(lidar + "[corners]\nthreshold = adaptive\n"), "");
+}
+
+// The rules tuned on the synthetic rooms (docs/corners.md): off by default, read when given, and
+// the shipped configs carry them.
+TEST(LoadCornerSettings, OcclusionAndPieceRules) {
+  const std::string lidar = "[noise]\nmodel = lidar\na_m = 0.01\n[corners]\nthreshold = adaptive\n";
+  const CornerSettings d = LoadCornerSettings(Config::FromString(lidar, "corners.ini"));
+  EXPECT_EQ(d.options.break_column_gap, 0);
+  EXPECT_EQ(d.options.occlusion_jump_sigma, 0);
+  EXPECT_EQ(d.options.occlusion_min_incidence_rad, 0);
+  EXPECT_FALSE(d.options.drop_short_inner_pieces);
+  EXPECT_EQ(d.options.min_segment_length_m, 0);
+  const Config c = Config::FromString(
+      lidar +
+          "break_column_gap = 2\nocclusion_jump_sigma = 1.5\nocclusion_min_incidence_deg = 10\n"
+          "drop_short_inner_pieces = true\nmin_segment_length_m = 0.2\n",
+      "corners.ini");
+  const CornerSettings s = LoadCornerSettings(c);
+  c.CheckAllUsed();
+  EXPECT_EQ(s.options.break_column_gap, 2);
+  EXPECT_EQ(s.options.occlusion_jump_sigma, 1.5);
+  EXPECT_NEAR(s.options.occlusion_min_incidence_rad, 10 * M_PI / 180, 1e-15);
+  EXPECT_TRUE(s.options.drop_short_inner_pieces);
+  EXPECT_EQ(s.options.min_segment_length_m, 0.2);
+  EXPECT_NE(Error(lidar + "occlusion_min_incidence_deg = 90\n").find("occlusion_min_incidence_deg"),
+            std::string::npos);
+  EXPECT_NE(Error(lidar + "break_column_gap = -1\n").find("break_column_gap"), std::string::npos);
+  for (const char* name : {"corners_lidar.ini", "corners_lidar_fixed.ini", "corners_sl.ini"}) {
+    const Config shipped = Config::FromFile(std::string(CIVNAV_SOURCE_DIR) + "/config/" + name);
+    const CornerSettings t = LoadCornerSettings(shipped);
+    EXPECT_EQ(t.options.break_column_gap, 1) << name;
+    EXPECT_EQ(t.options.occlusion_jump_sigma, 2) << name;
+    EXPECT_NEAR(t.options.occlusion_min_incidence_rad, 10 * M_PI / 180, 1e-15) << name;
+    EXPECT_TRUE(t.options.drop_short_inner_pieces) << name;
+  }
 }
 
 }  // namespace

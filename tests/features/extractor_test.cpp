@@ -275,7 +275,10 @@ TEST(Extractor, BreakpointNearSideIsTheOcclusionCorner) {
   EXPECT_EQ(c.kind, Corner::kOcclusion);
   EXPECT_FALSE(c.wild1);
   EXPECT_TRUE(c.wild2);
-  EXPECT_NEAR(c.position.x(), prof[39].x_m, 1e-12);
+  // On the wall, half a column (0.005 m here) past the last point: the edge lies between that
+  // point's ray and the next column's.
+  EXPECT_NEAR(c.position.x(), prof[39].x_m - 0.005, 1e-4);
+  EXPECT_NEAR(c.position.y(), 1.0, 1e-9);
   EXPECT_NEAR(AngleError(c.theta1_rad, 0.0), 0.0, 1e-6);  // back along the wall, towards +x
   EXPECT_EQ(c.segment1, 0);
   EXPECT_EQ(c.segment2, -1);
@@ -379,6 +382,131 @@ TEST(Extractor, CoincidentPointsAreDroppedNotNaN) {
   EXPECT_TRUE(f.segments.empty());
   EXPECT_TRUE(f.corners.empty());
   EXPECT_GE(ex.summary().degenerate, 1);
+}
+
+// A run of columns without a return (beyond range) between two points of one straight wall:
+// with break_column_gap the gap is a breakpoint, and the nearer side's end an occlusion corner
+// when the far side is farther; without it the wall is one run.
+TEST(Extractor, ColumnGapIsABreakpoint) {
+  std::vector<ProfilePoint> prof;
+  for (int k = 0; k < 60; ++k) {  // a wall z = 1 + 0.02 x seen by beams 0..59, then 70..129
+    const int beam = k < 30 ? k : k + 40;
+    const double x = 0.6 - 0.01 * beam;
+    prof.push_back(LidarPoint(std::hypot(x, 1 + 0.4 * x), std::atan2(-x, 1 + 0.4 * x), beam));
+  }
+  ExtractorOptions o = LidarOptions();
+  o.breakpoint_lambda_rad = 45 * M_PI / 180;  // the gap is no breakpoint by the angle rule
+  const NoiseModel m = NoiseModel::Lidar(0.002, 0, 0);
+  EXPECT_EQ(Extractor(o, m).Extract(prof).breakpoints.size(), 0u);
+  o.break_column_gap = 1;
+  const Features f = Extractor(o, m).Extract(prof);
+  ASSERT_EQ(f.breakpoints.size(), 1u);
+  EXPECT_EQ(f.breakpoints[0].before, 29);
+  EXPECT_EQ(f.breakpoints[0].after, 30);
+  // z grows with x: the points before the gap (x > 0.3) are farther, the near side is after.
+  EXPECT_FALSE(f.breakpoints[0].near_before);
+  // A gap of 40 missing columns is within break_column_gap = 40: no breakpoint.
+  o.break_column_gap = 40;
+  EXPECT_EQ(Extractor(o, m).Extract(prof).breakpoints.size(), 0u);
+}
+
+// A wall seen nearly along its rays is cut into pieces by the breakpoint rule; with
+// occlusion_min_incidence those pieces' ends are no occlusion corners. A jump of less than
+// occlusion_jump_sigma sigma in range is no occlusion corner either.
+TEST(Extractor, GrazingWallAndSmallJumpGiveNoOcclusionCorner) {
+  std::vector<ProfilePoint> prof;
+  int beam = 0;
+  for (int k = 0; k < 30; ++k) {  // a wall x = 0.3 + 0.05 (z - 1) from z = 1 to 4: grazing
+    const double z = 1.0 + 0.1 * k, x = 0.3 + 0.05 * (z - 1);
+    prof.push_back(LidarPoint(std::hypot(x, z), std::atan2(-x, z), beam++));
+  }
+  const NoiseModel m = NoiseModel::Lidar(0.001, 0, 0);
+  ExtractorOptions o = LidarOptions();
+  o.min_segment_points = 3;
+  o.min_arm_length_m = 0.05;
+  const Features cut = Extractor(o, m).Extract(prof);
+  ASSERT_GT(cut.breakpoints.size(), 0u);
+  int occlusion = 0;
+  for (const Corner& c : cut.corners) occlusion += c.kind == Corner::kOcclusion;
+  EXPECT_GT(occlusion, 0);  // the pieces' ends, without the test
+  o.occlusion_min_incidence_rad = 10 * M_PI / 180;
+  const Features f = Extractor(o, m).Extract(prof);
+  for (const Corner& c : f.corners) EXPECT_NE(c.kind, Corner::kOcclusion) << c.position.transpose();
+
+  // Two parallel walls 3 cm apart in depth at 2 m (sigma 1 cm): a breakpoint by the geometric
+  // rule with k_sigma = 0, but a jump of about 2 sigma of the difference (sqrt 2 cm).
+  std::vector<ProfilePoint> step;
+  for (int k = 0; k < 40; ++k) {
+    const double x = 0.4 - 0.02 * k, z = k < 20 ? 2.0 : 2.03;
+    step.push_back(LidarPoint(std::hypot(x, z), std::atan2(-x, z), k));
+  }
+  ExtractorOptions s = LidarOptions();
+  s.breakpoint_sigma_factor = 0;
+  s.breakpoint_lambda_rad = 60 * M_PI / 180;  // D_max 2.3 cm: the 3.6 cm step breaks
+  const NoiseModel sick = NoiseModel::Lidar(0.01, 0, 0);
+  const Features a = Extractor(s, sick).Extract(step);
+  ASSERT_EQ(a.breakpoints.size(), 1u);
+  ASSERT_EQ(a.corners.size(), 1u);
+  EXPECT_EQ(a.corners[0].kind, Corner::kOcclusion);
+  s.occlusion_jump_sigma = 3;  // 3 cm < 3 sqrt(2) cm
+  EXPECT_EQ(Extractor(s, sick).Extract(step).corners.size(), 0u);
+  s.occlusion_jump_sigma = 1;  // 3 cm > sqrt(2) cm
+  EXPECT_EQ(Extractor(s, sick).Extract(step).corners.size(), 1u);
+}
+
+// A piece shorter than min_arm_length_m between two long ones keeps them from making their
+// corner; drop_short_inner_pieces gives its points to them and the corner appears.
+TEST(Extractor, ShortInnerPieceIsDropped) {
+  std::vector<ProfilePoint> prof;
+  int beam = 0;
+  auto add = [&](double x, double z) {
+    prof.push_back(LidarPoint(std::hypot(x, z), std::atan2(-x, z), beam++));
+  };
+  for (int k = 0; k < 40; ++k) add(0.8 - 0.02 * k, 1.0);  // z = 1, x 0.8 .. 0.02
+  const Eigen::Vector2d d = 0.005 * Eigen::Vector2d(-1, 0.4).normalized();
+  for (int k = 0; k < 8; ++k) add(k * d.x(), 1.0 + k * d.y());  // a 3.5 cm chamfer
+  const Eigen::Vector2d e(7 * d.x(), 1.0 + 7 * d.y());
+  for (int k = 1; k <= 40; ++k) add(e.x() - 0.0141 * k, e.y() + 0.0141 * k);  // 45 deg, back
+  ExtractorOptions o = LidarOptions();
+  o.split_c = 0;
+  o.split_floor_m = 0.002;  // splits at both ends of the kink
+  o.min_segment_points = 3;
+  o.merge_probability = 0;
+  o.min_arm_length_m = 0.05;
+  const NoiseModel m = NoiseModel::Lidar(0.0005, 0, 0);
+  const Features a = Extractor(o, m).Extract(prof);
+  o.drop_short_inner_pieces = true;
+  const Features b = Extractor(o, m).Extract(prof);
+  EXPECT_EQ(a.segments.size(), 3u);
+  EXPECT_EQ(a.corners.size(), 0u);
+  ASSERT_EQ(b.segments.size(), 2u);
+  ASSERT_EQ(b.corners.size(), 1u);
+  EXPECT_LT((b.corners[0].position - Eigen::Vector2d(0, 1)).norm(), 0.05);
+}
+
+// min_segment_length_m keeps a piece of fewer than min_segment_points points when its chord is
+// long enough: an arm seen at a slant by few beams.
+TEST(Extractor, LongPieceOfFewPointsIsKept) {
+  std::vector<ProfilePoint> prof;
+  int beam = 0;
+  for (int k = 0; k < 30; ++k) {  // z = 2, x from 0.6 to 0.02
+    const double x = 0.6 - 0.02 * k;
+    prof.push_back(LidarPoint(std::hypot(x, 2.0), std::atan2(-x, 2.0), beam++));
+  }
+  for (int k = 1; k <= 4; ++k) {  // then 4 points 0.12 m apart going back to z = 2.6
+    const double x = 0.02 - 0.04 * k, z = 2.0 + 0.15 * k;
+    prof.push_back(LidarPoint(std::hypot(x, z), std::atan2(-x, z), beam++));
+  }
+  ExtractorOptions o = LidarOptions();
+  o.breakpoint_lambda_rad = 5 * M_PI / 180;
+  const NoiseModel m = NoiseModel::Lidar(0.002, 0, 0);
+  const Features a = Extractor(o, m).Extract(prof);
+  o.min_segment_length_m = 0.3;
+  const Features b = Extractor(o, m).Extract(prof);
+  EXPECT_EQ(a.segments.size(), 1u);  // the slanted arm's piece (4 points) was dropped
+  ASSERT_EQ(b.segments.size(), 2u);
+  ASSERT_EQ(b.corners.size(), 1u);
+  EXPECT_LT((b.corners[0].position - Eigen::Vector2d(0.02, 2.0)).norm(), 0.01);
 }
 
 }  // namespace

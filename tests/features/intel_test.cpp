@@ -221,8 +221,8 @@ TEST(IntelLab, ShippedConfigsAgainstPlainIepf) {
   }
   // Like for like (intersection corners), with at least 0.8 times the plain IEPF's corners per
   // scan. The target is "at least the plain IEPF's repeatability"; measured, the shipped
-  // adaptive config is 0.005-0.008 below it (docs/corners.md): this guards that it stays within
-  // 0.02 of it, not the target.
+  // adaptive config (frozen from the synthetic training rooms) is +0.006 / 0.000 / -0.007 from it
+  // at lags 1 / 2 / 5 (docs/corners.md): this guards that it stays within 0.02, not the target.
   for (int l = 0; l < 3; ++l) EXPECT_GE(r[1].corner[l], r[4].corner[l] - 0.02) << "lag index " << l;
   EXPECT_GE(r[1].corners_per_scan, 0.8 * r[4].corners_per_scan);
   EXPECT_GE(r[3].corners_per_scan, 0.8 * r[4].corners_per_scan);

@@ -47,6 +47,8 @@ CornerSettings LoadCornerSettings(const Config& c) {
       c.GetDoubleOr(k, "breakpoint_sigma_factor", o.breakpoint_sigma_factor, Bounds::NonNegative());
   o.min_segment_points =
       static_cast<int>(c.GetIntOr(k, "min_segment_points", o.min_segment_points, 2, 100000));
+  o.min_segment_length_m =
+      c.GetDoubleOr(k, "min_segment_length_m", o.min_segment_length_m, Bounds::NonNegative());
   o.merge_probability = c.GetDoubleOr(k, "merge_probability", o.merge_probability,
                                       Bounds{0, 1, false, true});  // [0, 1)
   o.fit_iterations = static_cast<int>(c.GetIntOr(k, "fit_iterations", o.fit_iterations, 0, 100));
@@ -61,8 +63,7 @@ CornerSettings LoadCornerSettings(const Config& c) {
       static_cast<int>(c.GetIntOr(k, "break_column_gap", o.break_column_gap, 0, 100000));
   o.occlusion_jump_sigma =
       c.GetDoubleOr(k, "occlusion_jump_sigma", o.occlusion_jump_sigma, Bounds::NonNegative());
-  o.drop_short_inner_pieces =
-      c.GetBoolOr(k, "drop_short_inner_pieces", o.drop_short_inner_pieces);
+  o.drop_short_inner_pieces = c.GetBoolOr(k, "drop_short_inner_pieces", o.drop_short_inner_pieces);
   o.occlusion_min_incidence_rad =
       deg * c.GetDoubleOr(k, "occlusion_min_incidence_deg", 0.0, Bounds{0, 90, false, true});
   if (!o.IsValid(&error)) c.Fail(k, "", error);

@@ -112,6 +112,9 @@ bool ExtractorOptions::IsValid(std::string* error) const {
       << ", must be in (0, pi/2)";
   } else if (!finite_nonneg(min_arm_length_m)) {
     m << "ExtractorOptions::min_arm_length_m = " << min_arm_length_m << ", must be finite and >= 0";
+  } else if (!finite_nonneg(min_segment_length_m)) {
+    m << "ExtractorOptions::min_segment_length_m = " << min_segment_length_m
+      << ", must be finite and >= 0";
   } else if (break_column_gap < 0) {
     m << "ExtractorOptions::break_column_gap = " << break_column_gap << ", must be >= 0";
   } else if (!finite_nonneg(occlusion_jump_sigma)) {
@@ -304,7 +307,13 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     for (size_t c = 0; c + 1 < cuts.size(); ++c) {
       const int lo = c == 0 ? cuts[c] : cuts[c] + 1;
       const int hi = c + 2 == cuts.size() ? cuts[c + 1] : cuts[c + 1] - 1;
-      if (hi - lo + 1 >= o.min_segment_points) pieces.push_back({lo, hi});
+      const int count = hi - lo + 1;
+      // Fewer points than min_segment_points: kept (with 3 or more) when the chord is at least
+      // min_segment_length_m long (an arm seen at a slant: few beams, long in metres).
+      if (count >= o.min_segment_points ||
+          (o.min_segment_length_m > 0 && count >= 3 &&
+           (pos[hi] - pos[lo]).squaredNorm() >= o.min_segment_length_m * o.min_segment_length_m))
+        pieces.push_back({lo, hi});
     }
     // Trial fits in O(1) from running weighted moments: each point's weight is 1 / (n^T S n)
     // with n the normal of its IEPF piece's chord (a first-pass normal; 1 / trace S for a point
@@ -459,7 +468,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     const Eigen::Vector2d uk = (pos[k] - origin) / range[k];
     const Eigen::Vector2d ui = (pos[k_in] - origin) / range[k_in];
     const double cross = ui.x() * uk.y() - ui.y() * uk.x();
-    const double columns = std::max(1, std::abs(profile[idx[k]].column - profile[idx[k_in]].column));
+    const double columns =
+        std::max(1, std::abs(profile[idx[k]].column - profile[idx[k_in]].column));
     const double step = std::atan2(std::abs(cross), ui.dot(uk)) / columns;  // per column
     const double sign = cross >= 0 ? 1.0 : -1.0;  // rays turn from k_in to k this way
     // The line's intersection with the ray o + s u, its s and ds/d(alpha, rho).
@@ -496,8 +506,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   auto occluding = [&](int k, int k_far, int seg) {
     const double dr = range[k_far] - range[k];
     if (o.occlusion_jump_sigma > 0 &&
-        !(dr > o.occlusion_jump_sigma *
-                   std::sqrt(sigma[k] * sigma[k] + sigma[k_far] * sigma[k_far])))
+        !(dr >
+          o.occlusion_jump_sigma * std::sqrt(sigma[k] * sigma[k] + sigma[k_far] * sigma[k_far])))
       return false;
     if (o.occlusion_min_incidence_rad > 0) {
       // |sin| of the angle between the line and the ray o -> p_k: |t x (p_k - o)| / |p_k - o|.

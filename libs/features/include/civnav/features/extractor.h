@@ -43,9 +43,12 @@ namespace civnav::features {
 struct ExtractorOptions {
   double breakpoint_lambda_rad = 10.0 * M_PI / 180.0;  ///< (0, pi/2)
   double breakpoint_sigma_factor = 3.0;                ///< k_sigma, >= 0
-  double split_c = 5.0;              ///< c of tau(k) = max(c sigma(k), tau_floor); >= 0
-  double split_floor_m = 0.0;        ///< tau_floor, >= 0; c and the floor may not both be 0
-  int min_segment_points = 5;        ///< >= 2
+  double split_c = 5.0;        ///< c of tau(k) = max(c sigma(k), tau_floor); >= 0
+  double split_floor_m = 0.0;  ///< tau_floor, >= 0; c and the floor may not both be 0
+  int min_segment_points = 5;  ///< >= 2
+  /// A piece with fewer points (but at least 3) is kept when its chord is at least this long
+  /// (metres; an arm seen at a slant has few points); 0: off.
+  double min_segment_length_m = 0;
   double merge_probability = 0.999;  ///< in (0, 1), or 0: no merging
   int fit_iterations = 0;            ///< TLS reweightings before Gauss-Newton, in [0, 100]
   int refine_window = 10;            ///< boundary refinement: points each side, >= 0 (0: none)
