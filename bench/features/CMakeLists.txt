@@ -3,6 +3,7 @@
 set(CIVNAV_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "civnav shared data folder")
 add_executable(civnav_corners_bench corners_bench.cpp)
 target_include_directories(civnav_corners_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/features)
-target_compile_definitions(civnav_corners_bench PRIVATE CIVNAV_DATA_DIR="${CIVNAV_DATA_DIR}")
+target_compile_definitions(civnav_corners_bench PRIVATE CIVNAV_DATA_DIR="${CIVNAV_DATA_DIR}"
+  CIVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(civnav_corners_bench PRIVATE civnav::features civnav::sim civnav::datasets
   benchmark::benchmark)

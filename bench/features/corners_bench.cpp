@@ -6,7 +6,9 @@
 
 #include <fstream>
 
+#include "civnav/core/config.h"
 #include "civnav/datasets/carmen.h"
+#include "civnav/features/config_io.h"
 #include "civnav/features/extractor.h"
 #include "rooms.h"
 
@@ -26,6 +28,11 @@ void Run(benchmark::State& state, Extractor* ex,
   state.counters["corners_per_profile"] = double(corners) / state.iterations();
 }
 
+// A shipped config's settings (config/NAME).
+CornerSettings Shipped(const char* name) {
+  return LoadCornerSettings(Config::FromFile(std::string(CIVNAV_SOURCE_DIR) + "/config/" + name));
+}
+
 void BM_StructuredLight640(benchmark::State& state) {
   const double d = 2.0;
   const testing::Room room{0.45 * d, d, 0.5 * d, 0.1 * d};
@@ -37,6 +44,19 @@ void BM_StructuredLight640(benchmark::State& state) {
 }
 BENCHMARK(BM_StructuredLight640);
 
+// The same profiles with the options of config/corners_sl.ini as shipped.
+void BM_StructuredLight640Shipped(benchmark::State& state) {
+  const double d = 2.0;
+  const testing::Room room{0.45 * d, d, 0.5 * d, 0.1 * d};
+  std::vector<std::vector<ProfilePoint>> profiles;
+  for (uint32_t seed = 1; seed <= 16; ++seed)
+    profiles.push_back(testing::StripeProfile(room, 0.1, seed));
+  const CornerSettings s = Shipped("corners_sl.ini");
+  Extractor ex(s.options, s.noise);
+  Run(state, &ex, profiles);
+}
+BENCHMARK(BM_StructuredLight640Shipped);
+
 void BM_Lidar361(benchmark::State& state) {
   const NoiseModel m = NoiseModel::Lidar(0.01, 0, 0.01);
   std::vector<std::vector<ProfilePoint>> scans;
@@ -47,7 +67,20 @@ void BM_Lidar361(benchmark::State& state) {
 }
 BENCHMARK(BM_Lidar361);
 
-void BM_IntelLab180(benchmark::State& state) {
+// The same scans with the options of config/corners_lidar.ini as shipped (the scans' noise).
+void BM_Lidar361Shipped(benchmark::State& state) {
+  const NoiseModel m = NoiseModel::Lidar(0.01, 0, 0.01);
+  std::vector<std::vector<ProfilePoint>> scans;
+  for (uint32_t seed = 1; seed <= 16; ++seed)
+    scans.push_back(testing::LidarScan(testing::Room(), m, seed));
+  Extractor ex(Shipped("corners_lidar.ini").options, m);
+  Run(state, &ex, scans);
+}
+BENCHMARK(BM_Lidar361Shipped);
+
+// `shipped`: the options and noise of config/corners_lidar.ini (else the library's default
+// options with that noise).
+void IntelLab180(benchmark::State& state, bool shipped) {
   const std::string path = std::string(CIVNAV_DATA_DIR) + "/scans/intel-lab.log";
   if (!std::ifstream(path)) {
     state.SkipWithError((path + " is absent").c_str());
@@ -60,10 +93,14 @@ void BM_IntelLab180(benchmark::State& state) {
       if (l.HasReturn(b)) points.push_back(LidarPoint(l.ranges_m[b], l.Angle(b), b));
     scans.push_back(points);
   }
-  Extractor ex(ExtractorOptions(), NoiseModel::Lidar(0.005, 0.002, 0.01));
+  const CornerSettings s = Shipped("corners_lidar.ini");
+  Extractor ex(shipped ? s.options : ExtractorOptions(), s.noise);
   Run(state, &ex, scans);
 }
+void BM_IntelLab180(benchmark::State& state) { IntelLab180(state, false); }
+void BM_IntelLab180Shipped(benchmark::State& state) { IntelLab180(state, true); }
 BENCHMARK(BM_IntelLab180);
+BENCHMARK(BM_IntelLab180Shipped);
 
 }  // namespace
 }  // namespace civnav::features

@@ -13,7 +13,10 @@
 //   breakpoint_lambda_deg = 10, breakpoint_sigma_factor = 3, min_segment_points = 5,
 //   merge_probability = 0.999, fit_iterations = 0, refine_window = 10,
 //   min_corner_angle_deg = 30, min_arm_length_m = 0.05, max_corner_gap_m = 0.2,
-//   occlusion_corners = true           ; (one key per line in the file; these are the defaults)
+//   occlusion_corners = true,
+//   break_column_gap = 0, occlusion_jump_sigma = 0, occlusion_min_incidence_deg = 0,
+//   drop_short_inner_pieces = false, min_segment_length_m = 0
+//                                      ; (one key per line in the file; these are the defaults)
 #pragma once
 
 #include "civnav/core/config.h"
