@@ -509,5 +509,59 @@ TEST(Extractor, LongPieceOfFewPointsIsKept) {
   EXPECT_LT((b.corners[0].position - Eigen::Vector2d(0.02, 2.0)).norm(), 0.01);
 }
 
+// The extractor keeps its working buffers between profiles (nothing allocated per profile once
+// they have grown): one extractor reused over profiles of different sizes and kinds gives
+// exactly (bit for bit) what a fresh extractor gives for each profile.
+TEST(Extractor, ReusedBuffersGiveTheSameFeatures) {
+  auto same = [](const Features& a, const Features& b) {
+    if (a.skipped != b.skipped || a.breakpoints.size() != b.breakpoints.size() ||
+        a.segments.size() != b.segments.size() || a.corners.size() != b.corners.size())
+      return false;
+    for (size_t i = 0; i < a.breakpoints.size(); ++i) {
+      if (a.breakpoints[i].before != b.breakpoints[i].before ||
+          a.breakpoints[i].after != b.breakpoints[i].after ||
+          a.breakpoints[i].near_before != b.breakpoints[i].near_before)
+        return false;
+    }
+    for (size_t i = 0; i < a.segments.size(); ++i) {
+      const Segment &x = a.segments[i], &y = b.segments[i];
+      if (x.first != y.first || x.last != y.last || x.points != y.points ||
+          x.line.alpha_rad != y.line.alpha_rad || x.line.rho_m != y.line.rho_m ||
+          x.line.covariance != y.line.covariance || x.start != y.start || x.end != y.end)
+        return false;
+    }
+    for (size_t i = 0; i < a.corners.size(); ++i) {
+      const Corner &x = a.corners[i], &y = b.corners[i];
+      if (x.kind != y.kind || x.position != y.position || x.theta1_rad != y.theta1_rad ||
+          x.theta2_rad != y.theta2_rad || x.wild1 != y.wild1 || x.wild2 != y.wild2 ||
+          x.covariance != y.covariance || x.segment1 != y.segment1 || x.segment2 != y.segment2)
+        return false;
+    }
+    return true;
+  };
+  ExtractorOptions o = LidarOptions();
+  o.break_column_gap = 1;
+  o.occlusion_jump_sigma = 2;
+  o.occlusion_min_incidence_rad = 10 * M_PI / 180;
+  o.drop_short_inner_pieces = true;
+  const NoiseModel sl = NoiseModel::StructuredLight(0.1, Eigen::Vector2d::Zero());
+  Extractor reused_sl(o, sl), reused_lidar(o, Sick());
+  int corners = 0;
+  for (uint32_t seed = 1; seed <= 6; ++seed) {
+    for (const double d : {1.0, 4.0, 2.0}) {  // sizes change between calls
+      const Room room{0.45 * d, d, 0.5 * d, 0.1 * d};
+      const std::vector<ProfilePoint> p = StripeProfile(room, 0.1, seed);
+      const Features a = reused_sl.Extract(p);
+      EXPECT_TRUE(same(a, Extractor(o, sl).Extract(p))) << "seed " << seed << " d " << d;
+      corners += static_cast<int>(a.corners.size());
+    }
+    const std::vector<ProfilePoint> q = LidarScan(Room(), Sick(), seed);
+    const Features b = reused_lidar.Extract(q);
+    EXPECT_TRUE(same(b, Extractor(o, Sick()).Extract(q))) << "seed " << seed;
+    corners += static_cast<int>(b.corners.size());
+  }
+  EXPECT_GT(corners, 50);
+}
+
 }  // namespace
 }  // namespace civnav::features

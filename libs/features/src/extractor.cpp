@@ -65,6 +65,22 @@ bool Finite(const Segment& s) {
          s.line.covariance.allFinite() && s.start.allFinite() && s.end.allFinite();
 }
 
+// Per-profile working containers, kept between calls so that a profile allocates nothing once
+// they have grown (cleared, not freed; one set per thread).
+struct Buffers {
+  std::vector<Piece> runs, stack, pieces;
+  std::vector<int> cuts;
+  std::vector<std::pair<int, int>> run_segments, seg_range;
+  std::vector<Moments> prefix;
+  std::vector<Segment> segs;
+  std::vector<double> ca, cb;
+};
+
+Buffers& ThreadBuffers() {
+  static thread_local Buffers b;
+  return b;
+}
+
 }  // namespace
 
 const char* ToString(SkipReason r) {
@@ -223,7 +239,9 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   // / (na nb), so D_max's first term na sin(dphi) / sin(lambda - dphi) is
   // na |a x b| / (sin(lambda) a.b - cos(lambda) |a x b|), and a denominator <= 0 is
   // dphi >= lambda (no trigonometric calls, one division).
-  std::vector<Piece> runs;
+  Buffers& buffers = ThreadBuffers();
+  std::vector<Piece>& runs = buffers.runs;
+  runs.clear();
   int run_lo = 0;
   const double sin_lambda = std::sin(o.breakpoint_lambda_rad);
   const double cos_lambda = std::cos(o.breakpoint_lambda_rad);
@@ -270,15 +288,19 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   };
 
   // Per run: pieces (valid positions), segments; runs_segments[r] = [first, end) in f.segments.
-  std::vector<std::pair<int, int>> run_segments;
-  std::vector<std::pair<int, int>> seg_range;  // valid positions of each segment
+  std::vector<std::pair<int, int>>& run_segments = buffers.run_segments;
+  std::vector<std::pair<int, int>>& seg_range = buffers.seg_range;  // valid positions of segments
+  run_segments.clear();
+  seg_range.clear();
   std::vector<double>& weight = scratch_.weight;
   weight.resize(n);
-  std::vector<Moments> prefix;
+  std::vector<Moments>& prefix = buffers.prefix;
   for (const Piece& run : runs) {
     // 2. Iterative end-point fit; split points are shared while splitting.
-    std::vector<int> cuts{run.lo, run.hi};
-    std::vector<Piece> stack{{run.lo, run.hi}};
+    std::vector<int>& cuts = buffers.cuts;
+    std::vector<Piece>& stack = buffers.stack;
+    cuts.assign({run.lo, run.hi});
+    stack.assign({{run.lo, run.hi}});
     while (!stack.empty()) {
       const Piece pc = stack.back();
       stack.pop_back();
@@ -303,7 +325,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     }
     std::sort(cuts.begin(), cuts.end());
     // Final pieces without their inner split points; short ones dropped.
-    std::vector<Piece> pieces;
+    std::vector<Piece>& pieces = buffers.pieces;
+    pieces.clear();
     for (size_t c = 0; c + 1 < cuts.size(); ++c) {
       const int lo = c == 0 ? cuts[c] : cuts[c] + 1;
       const int hi = c + 2 == cuts.size() ? cuts[c + 1] : cuts[c + 1] - 1;
@@ -341,7 +364,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       return prefix[hi - run.lo + 1].Minus(prefix[lo - run.lo]).Line(ref);
     };
     // A degenerate piece (e.g. coincident points) has no line: dropped and counted.
-    std::vector<Segment> segs;
+    std::vector<Segment>& segs = buffers.segs;
+    segs.clear();
     for (size_t p = 0; p < pieces.size();) {
       Segment s = segment(trial(pieces[p].lo, pieces[p].hi), pieces[p].lo, pieces[p].hi);
       if (Finite(s)) {
@@ -400,7 +424,9 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       // Whitened squared distances of the points lo..hi+1 to each line; the split k keeps
       // lo..k on a's line and k+1..hi+1 on b's.
       const int m = hi - lo + 2;
-      std::vector<double> ca(m), cb(m);
+      std::vector<double>&ca = buffers.ca, &cb = buffers.cb;
+      ca.resize(m);
+      cb.resize(m);
       for (int line = 0; line < 2; ++line) {
         const Line& l = segs[s + line].line;
         const Eigen::Vector2d nn = l.Normal();
