@@ -1,7 +1,8 @@
 // Profiles per second through features::Extractor, one thread, on the constructed room of the
 // tests: a 640-column structured-light profile (back wall at 2 m) and a 361-beam lidar scan; and
 // on the real scans of the Intel lab (180 beams, every one of the 2,672 in turn, with the noise
-// model of config/corners_lidar.ini) when CIVNAV_DATA_DIR/scans/intel-lab.log is present.
+// model of config/corners_lidar.ini) when CIVNAV_DATA_DIR/scans/intel-lab.log is present; each also
+// with the shipped config's options (*Shipped).
 #include <benchmark/benchmark.h>
 
 #include <fstream>
@@ -33,48 +34,50 @@ CornerSettings Shipped(const char* name) {
   return LoadCornerSettings(Config::FromFile(std::string(CIVNAV_SOURCE_DIR) + "/config/" + name));
 }
 
-void BM_StructuredLight640(benchmark::State& state) {
+// 16 seeded structured-light profiles of the room with its back wall at 2 m.
+std::vector<std::vector<ProfilePoint>> StripeProfiles() {
   const double d = 2.0;
   const testing::Room room{0.45 * d, d, 0.5 * d, 0.1 * d};
   std::vector<std::vector<ProfilePoint>> profiles;
   for (uint32_t seed = 1; seed <= 16; ++seed)
     profiles.push_back(testing::StripeProfile(room, 0.1, seed));
+  return profiles;
+}
+
+// 16 seeded 361-beam lidar scans of the room, with the noise `m`.
+std::vector<std::vector<ProfilePoint>> LidarScans(const NoiseModel& m) {
+  std::vector<std::vector<ProfilePoint>> scans;
+  for (uint32_t seed = 1; seed <= 16; ++seed)
+    scans.push_back(testing::LidarScan(testing::Room(), m, seed));
+  return scans;
+}
+
+void BM_StructuredLight640(benchmark::State& state) {
   Extractor ex(ExtractorOptions(), NoiseModel::StructuredLight(0.1, Eigen::Vector2d::Zero()));
-  Run(state, &ex, profiles);
+  Run(state, &ex, StripeProfiles());
 }
 BENCHMARK(BM_StructuredLight640);
 
 // The same profiles with the options of config/corners_sl.ini as shipped.
 void BM_StructuredLight640Shipped(benchmark::State& state) {
-  const double d = 2.0;
-  const testing::Room room{0.45 * d, d, 0.5 * d, 0.1 * d};
-  std::vector<std::vector<ProfilePoint>> profiles;
-  for (uint32_t seed = 1; seed <= 16; ++seed)
-    profiles.push_back(testing::StripeProfile(room, 0.1, seed));
   const CornerSettings s = Shipped("corners_sl.ini");
   Extractor ex(s.options, s.noise);
-  Run(state, &ex, profiles);
+  Run(state, &ex, StripeProfiles());
 }
 BENCHMARK(BM_StructuredLight640Shipped);
 
 void BM_Lidar361(benchmark::State& state) {
   const NoiseModel m = NoiseModel::Lidar(0.01, 0, 0.01);
-  std::vector<std::vector<ProfilePoint>> scans;
-  for (uint32_t seed = 1; seed <= 16; ++seed)
-    scans.push_back(testing::LidarScan(testing::Room(), m, seed));
   Extractor ex(ExtractorOptions(), m);
-  Run(state, &ex, scans);
+  Run(state, &ex, LidarScans(m));
 }
 BENCHMARK(BM_Lidar361);
 
 // The same scans with the options of config/corners_lidar.ini as shipped (the scans' noise).
 void BM_Lidar361Shipped(benchmark::State& state) {
   const NoiseModel m = NoiseModel::Lidar(0.01, 0, 0.01);
-  std::vector<std::vector<ProfilePoint>> scans;
-  for (uint32_t seed = 1; seed <= 16; ++seed)
-    scans.push_back(testing::LidarScan(testing::Room(), m, seed));
   Extractor ex(Shipped("corners_lidar.ini").options, m);
-  Run(state, &ex, scans);
+  Run(state, &ex, LidarScans(m));
 }
 BENCHMARK(BM_Lidar361Shipped);
 
