@@ -77,14 +77,15 @@ Row RunChain(const Dir& d, const std::string& scenario, const std::string& corne
   return t.at("all");
 }
 
-// Floors below the figures of docs/corners.md (measured on 20 rooms), for 6 rooms.
+// Floors below the figures of docs/corners.md (measured on 20 rooms), for 6 rooms (measured with
+// the shipped configs on these 6: structured light P 1.000 R 0.986, lidar P 0.986 R 0.964).
 TEST(RoomsPrograms, StructuredLightRoomsScoreAboveFloors) {
   Dir d("rooms_sl");
   std::string report;
   const Row all = RunChain(d, "config/rooms_sl_scenario.ini", "config/corners_sl.ini", 6, &report);
   EXPECT_GT(all.truths, 100);
-  EXPECT_GE(all.precision, 0.88) << report;
-  EXPECT_GE(all.recall, 0.88) << report;
+  EXPECT_GE(all.precision, 0.95) << report;
+  EXPECT_GE(all.recall, 0.95) << report;
   EXPECT_LE(all.median, 0.01) << report;
   EXPECT_NE(report.find("wildcards right"), std::string::npos);
 }
@@ -95,8 +96,8 @@ TEST(RoomsPrograms, LidarRoomsScoreAboveFloors) {
   const Row all =
       RunChain(d, "config/rooms_lidar_scenario.ini", "config/corners_lidar.ini", 6, &report);
   EXPECT_GT(all.truths, 200);
-  EXPECT_GE(all.precision, 0.80) << report;
-  EXPECT_GE(all.recall, 0.80) << report;
+  EXPECT_GE(all.precision, 0.93) << report;
+  EXPECT_GE(all.recall, 0.93) << report;
 }
 
 TEST(RoomsPrograms, ALidarKeyInAStructuredLightScenarioStopsTheSimulator) {
