@@ -144,6 +144,7 @@ void StripeNode::OnImage(runtime::Context& ctx, const image_t& msg) {
   masked_ += p.masked;
   empty_ += p.empty;
   gated_ += p.gated;
+  unsupported_ += p.unsupported;
   rejected_ += p.rejected;
   int64_t saturated = 0;
   for (const auto& q : p.points) saturated += (q.flags & sl::kSaturated) ? 1 : 0;
@@ -255,6 +256,7 @@ void StripeNode::Finish(runtime::Context& ctx) {
   ctx.SetSummaryField("empty_frames", std::to_string(empty_frames_));
   ctx.SetSummaryField("empty_columns", std::to_string(empty_));
   ctx.SetSummaryField("gated_columns", std::to_string(gated_));
+  ctx.SetSummaryField("unsupported_columns", std::to_string(unsupported_));
   ctx.SetSummaryField("masked_columns", std::to_string(masked_));
   ctx.SetSummaryField("rejected_columns", std::to_string(rejected_));
   ctx.SetSummaryField("saturated_columns", std::to_string(saturated_));

@@ -58,8 +58,8 @@ class StripeNode : public runtime::Node {
   std::vector<PlottedProfile> plotted_;  // the first few frames' profiles, for profiles.png
 
   uint64_t frames_ = 0, empty_frames_ = 0;
-  int64_t columns_ = 0, points_ = 0, masked_ = 0, empty_ = 0, gated_ = 0, rejected_ = 0,
-          saturated_ = 0;
+  int64_t columns_ = 0, points_ = 0, masked_ = 0, empty_ = 0, gated_ = 0, unsupported_ = 0,
+          rejected_ = 0, saturated_ = 0;
   double cpu_s_ = 0;  // thread CPU time spent on images (decode, detection, triangulation)
 };
 

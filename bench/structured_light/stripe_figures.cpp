@@ -55,7 +55,7 @@ double CramerRao(double amplitude, double s, double n) {
   return std::sqrt(sum_var / phases);
 }
 
-void DetectionTables() {
+void DetectionTables(DetectorSettings::Continuity continuity) {
   const double amplitude = 204, noise = 5.1;
   std::printf(
       "| stripe sigma (px) | centroid RMS (px) | parabola RMS | gaussian RMS | CRB (px) | "
@@ -64,6 +64,7 @@ void DetectionTables() {
   const Camera cam(t::DistortedCamera());
   for (double sigma : {1.0, 2.0, 3.0}) {
     DetectorSettings s;
+    s.continuity = continuity;
     s.expected_width_px = 2.3548 * sigma;
     double rms[3];
     IntensityImage im;
@@ -262,7 +263,10 @@ int main(int argc, char** argv) {
   }
   civnav::plot::SavePng(ax, out + "/fig3_resolution.png");
   std::printf("wrote %s/fig3_resolution.png\n\n", out.c_str());
-  DetectionTables();
+  std::printf("[detector] continuity = neighbours (the default)\n\n");
+  DetectionTables(DetectorSettings::Continuity::kNeighbours);
+  std::printf("\n[detector] continuity = path\n\n");
+  DetectionTables(DetectorSettings::Continuity::kPath);
   if (argc == 3) Khera(argv[2], out);
   return 0;
 }

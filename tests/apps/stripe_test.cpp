@@ -550,19 +550,89 @@ TEST(StripeToScan, RealKheraImagesEndToEndWithTheShippedConfig) {
   EXPECT_NE(out.find("masked_columns=0"), std::string::npos) << out;
   const auto profiles = ReadLog<range_profile_t>(d / "prof.lcmlog", "CIVNAV_RANGE_PROFILES");
   ASSERT_EQ(profiles.size(), 10u);
-  int64_t points = 0;
+  int64_t points = 0, outside = 0;
   for (const auto& p : profiles) {
     ExpectFinite(p);
     EXPECT_EQ(p.columns, 640);
-    EXPECT_GE(p.n_points, 0.95 * p.columns) << p.file_name;
+    EXPECT_GE(p.n_points, 0.85 * p.columns) << p.file_name;
     points += p.n_points;
+    // In all ten images the stripe lies in rows 190-310 (the floor and the blocks' tops, by
+    // inspection of the overlays): a point outside that band is not the stripe.
+    for (const auto& q : p.points) outside += q.v_px < 190 || q.v_px > 310;
   }
-  EXPECT_GE(points, 0.98 * 6400);
+  EXPECT_GE(points - outside, 6100);  // 6178 measured; 5983 with continuity = neighbours
+  EXPECT_LE(outside, 100);            // 62 measured; 406 with continuity = neighbours
   EXPECT_EQ(profiles[0].file_name, "img0002.jpg");
   EXPECT_EQ(profiles[9].file_name, "img0086.jpg");
   uint64_t rows = 0;
   ExpectCsvFinite(d / "res/profiles.csv", {"source"}, &rows);
   EXPECT_EQ(rows, static_cast<uint64_t>(points));
+}
+
+// The shipped config ([detector] continuity = path) against a copy of it with continuity =
+// neighbours, on the same real images: under neighbours the red hose reel at the top of img0086
+// (rows 12-35 over columns 528-557, brighter in red-green than the stripe there) takes 29 of those
+// columns from the stripe, and the columns of img0040 where the blocks hide the stripe (150-200)
+// each give a point from whatever is brightest there; the path takes 7 reel columns (550-556,
+// where the stripe is wide and the reel not) and leaves most occluded columns empty, counted as
+// unsupported. docs/stripe.md, "Real images".
+TEST(StripeToScan, RealKheraImagesPathContinuityDropsTheReelAndTheOccludedColumns) {
+  const std::string dir = std::string(CIVNAV_DATA_DIR) + "/stripe/khera";
+  if (!std::ifstream(dir + "/calib_transcribed.yaml")) {
+    std::printf("skipped: the real images are absent (%s)\n", dir.c_str());
+    GTEST_SKIP() << "real images absent: " << dir;
+  }
+  Dir d("stripe_khera_path");
+  std::string out;
+  ASSERT_EQ(RunCmd(std::string(IMPORT_EXE) + " images " + dir + "/img0040.jpg " + dir +
+                       "/img0086.jpg --out " + (d / "khera.lcmlog"),
+                   &out),
+            0)
+      << out;
+  {
+    std::ifstream in(Source("config/stripe_to_scan.ini"));
+    std::ofstream o(d / "neighbours.ini");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.rfind("continuity", 0) == 0) line = "continuity = neighbours";
+      o << line << "\n";
+    }
+  }
+  struct Counts {
+    int reel = 0, occluded = 0;
+  };
+  auto run = [&](const std::string& config, const std::string& name) {
+    const std::string prof = d / (name + ".lcmlog");
+    EXPECT_EQ(RunCmd(StripeCmd(config, d / "khera.lcmlog", prof,
+                               "--camera " + dir +
+                                   "/calib_transcribed.yaml --laser-plane "
+                                   "0.04493705,-0.93709475,0.3461706,-0.16562456"),
+                     &out),
+              0)
+        << out;
+    const auto profiles = ReadLog<range_profile_t>(prof, "CIVNAV_RANGE_PROFILES");
+    EXPECT_EQ(profiles.size(), 2u);
+    Counts c;
+    for (const auto& p : profiles) {
+      ExpectFinite(p);
+      for (const auto& q : p.points) {
+        if (p.file_name == "img0086.jpg" && q.u_px >= 528 && q.u_px < 558 && q.v_px < 60) ++c.reel;
+        if (p.file_name == "img0040.jpg" && q.u_px >= 150 && q.u_px < 200) ++c.occluded;
+      }
+    }
+    return c;
+  };
+  const Counts path = run(Source("config/stripe_to_scan.ini"), "path");
+  const Counts neighbours = run(d / "neighbours.ini", "neighbours");
+  std::printf(
+      "reel points: neighbours %d, path %d; occluded-column points: neighbours %d, "
+      "path %d\n",
+      neighbours.reel, path.reel, neighbours.occluded, path.occluded);
+  EXPECT_GE(neighbours.reel, 20);
+  EXPECT_LE(path.reel, 10);  // 7: columns 550-556, where the stripe is wide and the reel not
+  EXPECT_GE(neighbours.occluded, 45);
+  EXPECT_LE(path.occluded, 15);
+  EXPECT_NE(out.find("unsupported_columns="), std::string::npos) << out;
 }
 
 }  // namespace

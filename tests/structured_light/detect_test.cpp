@@ -45,6 +45,10 @@ TEST(DetectSettings, InvalidValuesAreNamed) {
   s.saturation_level = 30;
   EXPECT_FALSE(s.IsValid(&e));
   EXPECT_NE(e.find("saturation_level"), std::string::npos) << e;
+  s = DetectorSettings{};
+  s.break_cost = -0.1;
+  EXPECT_FALSE(s.IsValid(&e));
+  EXPECT_NE(e.find("break_cost"), std::string::npos) << e;
   ReferenceSettings r;
   r.kernel_rows = 4;
   EXPECT_FALSE(r.IsValid(&e));
@@ -160,6 +164,9 @@ TEST(Detect, TheRightRegionDespiteBrighterWiderReflections) {
       return static_cast<double>(right) / with;
     };
     EXPECT_GE(right_fraction(Settings(sigma)), 0.99) << "sigma " << sigma;
+    DetectorSettings path = Settings(sigma);
+    path.continuity = DetectorSettings::Continuity::kPath;
+    EXPECT_GE(right_fraction(path), 0.99) << "sigma " << sigma << ", continuity = path";
     // By brightness alone (no width or continuity terms) many reflection columns go wrong.
     DetectorSettings brightest = Settings(sigma);
     brightest.width_weight = 0;
@@ -273,6 +280,91 @@ TEST(Detect, ReferenceAndFastPathsAgreeInRawPixels) {
     EXPECT_EQ(other, 0);
     EXPECT_LT(Rms(diff), 0.15) << "sigma " << sigma;
   }
+}
+
+// The failure modes of the Khera images (docs/stripe.md, "Real images"), rendered: an occluder
+// hides the stripe over columns 200-299 and shows there a dim bright-ish texture whose one lobe
+// per column jumps from column to column; over columns 400-439 a textured object above the
+// stripe (a red hose reel) is brighter than the stripe, its lobes wandering over rows 20-60.
+// continuity = neighbours publishes a point in every such column; continuity = path leaves the
+// occluded columns empty (counted as unsupported) and keeps the stripe under the object.
+TEST(DetectPath, OccludedColumnsAndABrightTexturedObjectLoseToTheStripe) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> row(30, 450), obj(20, 60), amp(60, 110);
+  std::vector<double> junk(kW), junk_amp(kW), object(kW), object_amp(kW);
+  for (int u = 0; u < kW; ++u) {
+    junk[u] = row(rng);
+    junk_amp[u] = amp(rng);
+    object[u] = obj(rng);
+    object_amp[u] = 1.5 * amp(rng) + 60;
+  }
+  const auto occluded = [](int u) { return u >= 200 && u < 300; };
+  const auto under_object = [](int u) { return u >= 400 && u < 440; };
+  const IntensityImage im = Render(
+      kW, kH, 20,
+      [&](int u) {
+        std::vector<Line> l;
+        if (occluded(u)) {
+          l.push_back({junk[u], 1.2, junk_amp[u]});
+        } else {
+          l.push_back({TrueCentre(u), 1.2, 150});
+          if (under_object(u)) l.push_back({object[u], 1.3, object_amp[u]});
+        }
+        return l;
+      },
+      5.0, 11);
+  DetectorSettings s = Settings(1.2);
+  const Detection local = DetectStripe(im, s);
+  s.continuity = DetectorSettings::Continuity::kPath;
+  const Detection path = DetectStripe(im, s);
+  int local_occluded = 0, path_occluded = 0, local_object_right = 0, path_object_right = 0;
+  std::vector<double> e;
+  for (int u = 0; u < kW; ++u) {
+    if (occluded(u)) {
+      local_occluded += local.columns[u].found;
+      path_occluded += path.columns[u].found;
+      continue;
+    }
+    ASSERT_TRUE(path.columns[u].found) << "column " << u;
+    e.push_back(path.columns[u].row - TrueCentre(u));
+    if (under_object(u)) {
+      local_object_right += std::abs(local.columns[u].row - TrueCentre(u)) < 2;
+      path_object_right += std::abs(path.columns[u].row - TrueCentre(u)) < 2;
+    }
+  }
+  EXPECT_EQ(local_occluded, 100);  // the neighbours' median publishes the texture
+  EXPECT_LE(path_occluded, 5);
+  EXPECT_EQ(path.unsupported, 100 - path_occluded);
+  EXPECT_EQ(path.found + path.unsupported + path.empty + path.gated, kW);
+  EXPECT_LT(local_object_right, 40);  // the object wins some columns by brightness
+  EXPECT_EQ(path_object_right, 40);
+  EXPECT_LT(Rms(e), 0.1);
+}
+
+// A genuine depth discontinuity (the stripe steps 40 rows at a box edge) costs the path one jump,
+// not the stripe on either side; an isolated bright spot in an empty stretch is left out.
+TEST(DetectPath, KeepsBothSidesOfAStepAndDropsAnIsolatedSpot) {
+  const IntensityImage im = Render(
+      kW, kH, 20,
+      [](int u) {
+        if (u >= 500 && u < 560)
+          return u == 530 ? std::vector<Line>{{100, 1.2, 150}} : std::vector<Line>{};
+        return std::vector<Line>{{u < 250 ? 200.0 : 240.0, 1.2, 150}};
+      },
+      5.0, 12);
+  DetectorSettings s = Settings(1.2);
+  s.continuity = DetectorSettings::Continuity::kPath;
+  const Detection d = DetectStripe(im, s);
+  for (int u = 0; u < kW; ++u) {
+    if (u >= 500 && u < 560) {
+      EXPECT_FALSE(d.columns[u].found) << "column " << u;
+      continue;
+    }
+    ASSERT_TRUE(d.columns[u].found) << "column " << u;
+    EXPECT_NEAR(d.columns[u].row, u < 250 ? 200.0 : 240.0, 0.3) << "column " << u;
+  }
+  EXPECT_EQ(d.unsupported, 1);
+  EXPECT_EQ(d.empty, 59);
 }
 
 }  // namespace

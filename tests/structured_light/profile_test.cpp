@@ -206,7 +206,8 @@ std::string ConfigError(const std::string& text) {
 TEST(StripeSettings, ReadsEverySectionStrictly) {
   const Config c = Config::FromString(
       "[detector]\nthreshold = 35\nexpected_width_px = 5\ncentre = gaussian\ncolour = red-green\n"
-      "continuity_columns = 4\n[range]\nmin_m = 0.1\nmax_m = 8\n[reference]\nkernel_rows = 7\n"
+      "continuity_columns = 4\ncontinuity = path\nbreak_cost = 0.7\ngap_score = "
+      "0.1\n[range]\nmin_m = 0.1\nmax_m = 8\n[reference]\nkernel_rows = 7\n"
       "[camera]\nfile = cam.yaml\n[laser]\nplane = 0.003,1,-0.018,-2.65e-02\n",
       "s.ini");
   const StripeSettings s = LoadStripeSettings(c);
@@ -216,6 +217,9 @@ TEST(StripeSettings, ReadsEverySectionStrictly) {
   EXPECT_EQ(s.profile.detector.centre, DetectorSettings::Centre::kGaussian);
   EXPECT_EQ(s.profile.detector.colour.g, -1);
   EXPECT_EQ(s.profile.detector.continuity_columns, 4);
+  EXPECT_EQ(s.profile.detector.continuity, DetectorSettings::Continuity::kPath);
+  EXPECT_EQ(s.profile.detector.break_cost, 0.7);
+  EXPECT_EQ(s.profile.detector.gap_score, 0.1);
   EXPECT_EQ(s.profile.min_range_m, 0.1);
   EXPECT_EQ(s.profile.max_range_m, 8);
   EXPECT_EQ(s.reference.kernel_rows, 7);

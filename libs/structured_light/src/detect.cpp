@@ -152,7 +152,7 @@ void Lobes(const float* I, int n, int a, int b, const DetectorSettings& s, std::
 double Score(const Region& r, double column_max, const DetectorSettings& s,
              const std::optional<double>& ref) {
   const double range = column_max - s.threshold;
-  double score = range > 0 ? (r.peak_value - s.threshold) / range : 1.0;
+  double score = range > 0 ? std::min(1.0, (r.peak_value - s.threshold) / range) : 1.0;
   score -=
       s.width_weight * std::min(1.0, std::abs(r.width - s.expected_width_px) / s.expected_width_px);
   if (ref)
@@ -251,6 +251,8 @@ bool DetectorSettings::IsValid(std::string* error) const {
   if (!(valley_depth > 0 && valley_depth <= 1))
     return bad("valley_depth", valley_depth, "in (0, 1]");
   if (max_regions < 1) return bad("max_regions", max_regions, ">= 1");
+  if (!(break_cost >= 0 && std::isfinite(break_cost))) return bad("break_cost", break_cost, ">= 0");
+  if (!std::isfinite(gap_score)) return bad("gap_score", gap_score, "finite");
   if (!std::isfinite(colour.r) || !std::isfinite(colour.g) || !std::isfinite(colour.b))
     return Fail(error, "detector colour weights must be finite");
   return true;
@@ -265,6 +267,7 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
                                 std::to_string(im.width));
   const int W = im.width, H = im.height;
   Detection d;
+  if (W <= 0 || H <= 0) return d;
   d.columns.assign(W, StripeCentre{});
   // Runs of rows above the threshold, found row by row in the image's memory order (the
   // per-row comparison vectorises; only the columns where a run starts or ends are visited), then
@@ -374,6 +377,88 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
     }
     return best;
   };
+  auto emit = [&](int u, const Region& r, double score) {
+    StripeCentre& out = d.columns[u];
+    out.found = true;
+    out.row = r.centre;
+    out.peak_contrast = r.peak_value - r.background;
+    out.width_px = r.width;
+    out.saturated = r.saturated;
+    out.score = score;
+    out.region_begin = r.begin;
+    out.region_end = r.end;
+    ++d.found;
+  };
+  if (s.continuity == DetectorSettings::Continuity::kPath) {
+    // One path through the frame (dynamic programming over the columns, see the header): the
+    // value of ending column u in candidate k (or in "no stripe") and the best predecessor
+    // (a candidate index of column u - 1, or -1 for its "no stripe"). Pieces touching the
+    // image's left or right edge pay no break cost there.
+    // The amplitude term is relative to the frame's typical brightest region (the median of the
+    // columns' highest peaks), not to the column's own: a column whose only region is dim (an
+    // occluded column's background) does not score as high as the stripe, and a bright object
+    // next to the stripe does not lower the stripe's score in its columns.
+    std::vector<double> peaks;
+    for (int u = 0; u < W; ++u)
+      if (n_candidates(u) > 0) peaks.push_back(column_max[u]);
+    double frame_peak = 0;
+    if (!peaks.empty()) {
+      std::nth_element(peaks.begin(), peaks.begin() + peaks.size() / 2, peaks.end());
+      frame_peak = peaks[peaks.size() / 2];
+    }
+    const size_t K = candidates.size();
+    std::vector<double> unary(K), value(K);
+    std::vector<int> pred(K);
+    std::vector<double> null_value(W);
+    std::vector<int> null_pred(W);
+    for (int u = 0; u < W; ++u) {
+      const double prev_null = u > 0 ? null_value[u - 1] : 0.0;
+      int best_prev = -1;  // the best candidate of column u - 1
+      if (u > 0)
+        for (int j = first_candidate[u - 1]; j < first_candidate[u]; ++j)
+          if (best_prev < 0 || value[j] > value[best_prev]) best_prev = j;
+      // No stripe in column u: from "no stripe", or ending a piece.
+      null_value[u] = s.gap_score + prev_null;
+      null_pred[u] = -1;
+      if (best_prev >= 0 && value[best_prev] - s.break_cost > prev_null) {
+        null_value[u] = s.gap_score + value[best_prev] - s.break_cost;
+        null_pred[u] = best_prev;
+      }
+      for (int i = first_candidate[u]; i < first_candidate[u + 1]; ++i) {
+        unary[i] = Score(candidates[i], frame_peak, s, std::nullopt);
+        double v = prev_null - (u > 0 ? s.break_cost : 0.0);
+        int p = -1;
+        if (u > 0)
+          for (int j = first_candidate[u - 1]; j < first_candidate[u]; ++j) {
+            const double jump = std::min(2 * s.break_cost,
+                                         s.continuity_weight *
+                                             std::abs(candidates[i].centre - candidates[j].centre) /
+                                             s.continuity_px);
+            const double w = value[j] - jump;
+            if (w > v) {
+              v = w;
+              p = j;
+            }
+          }
+        value[i] = unary[i] + v;
+        pred[i] = p;
+      }
+    }
+    // Back from the best end state of the last column.
+    int state = -1;
+    for (int i = first_candidate[W - 1]; i < first_candidate[W]; ++i)
+      if (value[i] > (state < 0 ? null_value[W - 1] : value[state])) state = i;
+    for (int u = W - 1; u >= 0; --u) {
+      if (state >= 0) {
+        emit(u, candidates[state], unary[state]);
+        state = pred[state];
+      } else {
+        if (n_candidates(u) > 0) ++d.unsupported;
+        state = null_pred[u];
+      }
+    }
+    return d;
+  }
   // Pass 1: no continuity. Pass 2: continuity to the median of the neighbours' first choices.
   std::vector<double> first(W, std::nan(""));
   for (int u = 0; u < W; ++u)
@@ -393,16 +478,7 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
       }
     }
     const Region* r = choose(u, ref);
-    StripeCentre& out = d.columns[u];
-    out.found = true;
-    out.row = r->centre;
-    out.peak_contrast = r->peak_value - r->background;
-    out.width_px = r->width;
-    out.saturated = r->saturated;
-    out.score = Score(*r, column_max[u], s, ref);
-    out.region_begin = r->begin;
-    out.region_end = r->end;
-    ++d.found;
+    emit(u, *r, Score(*r, column_max[u], s, ref));
   }
   return d;
 }

@@ -68,6 +68,7 @@ bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* er
   p.columns = image.width;
   p.empty = det.empty;
   p.gated = det.gated;
+  p.unsupported = det.unsupported;
   int prev_u = -2;
   double prev_v = 0;
   Eigen::Vector2d prev_ray(0, 0);
@@ -173,6 +174,12 @@ StripeSettings LoadStripeSettings(const Config& c) {
       c.GetDoubleOr(D, "continuity_weight", d.continuity_weight, Bounds::Between(0, 100));
   d.continuity_columns =
       static_cast<int>(c.GetIntOr(D, "continuity_columns", d.continuity_columns, 0, 1000));
+  const std::string continuity =
+      c.GetChoiceOr(D, "continuity", "neighbours", {"neighbours", "path"});
+  d.continuity = continuity == "path" ? DetectorSettings::Continuity::kPath
+                                      : DetectorSettings::Continuity::kNeighbours;
+  d.break_cost = c.GetDoubleOr(D, "break_cost", d.break_cost, Bounds::Between(0, 100));
+  d.gap_score = c.GetDoubleOr(D, "gap_score", d.gap_score, Bounds::Between(-100, 100));
   d.background_margin_px =
       c.GetDoubleOr(D, "background_margin_px", d.background_margin_px, Bounds::Between(1, 1000));
   d.saturation_level =

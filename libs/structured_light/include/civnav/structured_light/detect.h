@@ -25,6 +25,15 @@
 //      A region whose centre lies outside the column's range gate [v_min, v_max] (optional, from
 //      the geometry) is not a candidate. A secondary reflection that is brighter (amplitude 1
 //      against 0.8) but wider (width term) and away from the neighbours (continuity term) loses;
+//      With continuity = path the neighbours' median is replaced by one path through the frame:
+//      per column either one candidate or "no stripe", chosen to maximise over all columns
+//        sum_u S0(u)  -  continuity_weight * sum_u min(1, |c_u - c_{u-1}| / continuity_px)
+//                     -  break_cost * (number of ends of stripe pieces)
+//      where S0 is the score above without the continuity term and a column left without a
+//      stripe scores gap_score (exact, by dynamic programming over the columns). A piece must
+//      earn its two ends: an isolated bright column, or a textured object whose lobes jump from
+//      column to column, loses to "no stripe" or to a continuous stripe beside it; such columns
+//      are counted as unsupported;
 //   4. the centre: the centroid of I - threshold over the region (kCentroid), or the vertex of a
 //      least-squares parabola through ln(I - b) (kGaussian) or I (kParabola) over the rows at or
 //      above half height (at least the peak and its two neighbours); a
@@ -77,16 +86,20 @@ IntensityImage ToIntensity(const ImageView& image, const LaserColour& colour);
 
 struct DetectorSettings {
   enum class Centre { kCentroid, kParabola, kGaussian };
-  double threshold = 40;            // intensity units, [0, 255)
-  double expected_width_px = 4;     // the stripe's full width at half maximum, > 0
-  double width_weight = 0.5;        // >= 0
-  double continuity_px = 6;         // > 0
-  double continuity_weight = 0.6;   // >= 0
-  int continuity_columns = 7;       // >= 0; 0 disables the continuity term
-  double background_margin_px = 8;  // >= 1
-  double saturation_level = 255;    // (threshold, 255]
-  double valley_depth = 0.2;        // (0, 1], of the lobe's height above the threshold
-  int max_regions = 16;             // per column, the highest peaks kept as candidates, >= 1
+  double threshold = 40;           // intensity units, [0, 255)
+  double expected_width_px = 4;    // the stripe's full width at half maximum, > 0
+  double width_weight = 0.5;       // >= 0
+  double continuity_px = 6;        // > 0
+  double continuity_weight = 0.6;  // >= 0
+  int continuity_columns = 7;      // >= 0; 0 disables the continuity term
+  enum class Continuity { kNeighbours, kPath };
+  Continuity continuity = Continuity::kNeighbours;  // the reference: neighbours' median, or path
+  double break_cost = 0.5;                          // path: per end of a stripe piece, >= 0
+  double gap_score = 0;                             // path: score of a column left empty
+  double background_margin_px = 8;                  // >= 1
+  double saturation_level = 255;                    // (threshold, 255]
+  double valley_depth = 0.2;  // (0, 1], of the lobe's height above the threshold
+  int max_regions = 16;       // per column, the highest peaks kept as candidates, >= 1
   Centre centre = Centre::kCentroid;
   LaserColour colour;
 
@@ -108,6 +121,7 @@ struct Detection {
   int64_t found = 0;                  // columns with a centre
   int64_t empty = 0;                  // columns with no region above the threshold
   int64_t gated = 0;                  // columns whose every region lay outside the range gate
+  int64_t unsupported = 0;            // path: columns with candidates the path left empty
 };
 
 // The per-column row interval [v_min, v_max] a centre must lie in (e.g. from a range gate).

@@ -8,7 +8,9 @@
 //             distortion): never a point from it;
 //   empty     no region above the threshold in that column;
 //   gated     every region lay outside the range gate, or the centre's range did;
-//   rejected  the centre has no ray or its ray misses the plane (parallel or behind).
+//   rejected  the centre has no ray or its ray misses the plane (parallel or behind);
+//   unsupported  ([detector] continuity = path) the column had candidates, but the path through
+//             the frame left it without a stripe (an isolated or jumping bright region).
 // The range gate is on the distance |X_c| from the camera centre, [min_range_m, max_range_m];
 // before detection it becomes a row interval per column (the rows whose pixels triangulate into
 // the gate, and the masked rows, so that a centre there is counted as masked), so a reflection
@@ -50,7 +52,7 @@ struct ProfilePoint {
 
 struct Profile {
   std::vector<ProfilePoint> points;  // in column order
-  int64_t columns = 0, masked = 0, empty = 0, gated = 0, rejected = 0;
+  int64_t columns = 0, masked = 0, empty = 0, gated = 0, rejected = 0, unsupported = 0;
 };
 
 class ProfileBuilder {
@@ -93,7 +95,8 @@ class ProfileBuilder {
 
 // Everything a stripe-to-scan configuration holds, read strictly from `config`:
 //   [detector]  threshold, expected_width_px, width_weight, continuity_px, continuity_weight,
-//               continuity_columns, background_margin_px, saturation_level, valley_depth,
+//               continuity_columns, continuity (neighbours|path), break_cost, gap_score,
+//               background_margin_px, saturation_level, valley_depth,
 //               max_regions, centre = centroid|parabola|gaussian,
 //               colour = grey|red|green|blue|red-green|...   (all optional: DetectorSettings)
 //   [range]     min_m, max_m                                  (optional)
