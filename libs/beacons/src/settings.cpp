@@ -88,7 +88,10 @@ BeaconSlamSettings LoadBeaconSlamSettings(const Config& c) {
       c.GetDoubleOr("heading_bias", "walk_sigma_rad_per_m", h.walk_sigma_rad_per_m, nonneg);
 
   CalibrationModel& k = s.calibration;
-  k.enabled = c.GetChoiceOr("calibration", "mode", "global", {"global", "none"}) == "global";
+  const std::string mode =
+      c.GetChoiceOr("calibration", "mode", "global", {"global", "sampled", "none"});
+  k.enabled = mode != "none";
+  k.sampled = mode == "sampled";
   k.scale_prior_sigma =
       c.GetDoubleOr("calibration", "scale_prior_sigma", k.scale_prior_sigma, nonneg);
   k.bias_prior_sigma_m =

@@ -167,9 +167,21 @@ class BeaconSlam::Particles
     // Odometry frame -> this particle's map frame: world_T_particle * odom_T_robot^-1.
     const double dth = p.pose.theta - job.odom.theta;
     const double c0 = std::cos(job.odom.theta), s0 = std::sin(job.odom.theta);
-    const double lx = c0 * (h.x - job.odom.x) + s0 * (h.y - job.odom.y);
-    const double ly = -s0 * (h.x - job.odom.x) + c0 * (h.y - job.odom.y);
+    double lx = c0 * (h.x - job.odom.x) + s0 * (h.y - job.odom.y);
+    double ly = -s0 * (h.x - job.odom.x) + c0 * (h.y - job.odom.y);
     const double c = std::cos(p.pose.theta), s = std::sin(p.pose.theta);
+    // A sampled calibration: the seed, trilaterated from the raw ranges, is moved along the ray
+    // from the robot to the particle's calibrated range, and its sigma grows by half the move.
+    double grow2 = 0.0;
+    if (settings.calibration.sampled && p.cal.scale > 0.0) {
+      const double d = std::hypot(lx, ly);
+      const double dc = (d - p.cal.bias_m) / p.cal.scale;
+      if (d > 1e-6 && dc > 0.0) {
+        lx *= dc / d;
+        ly *= dc / d;
+        grow2 = 0.25 * (dc - d) * (dc - d);
+      }
+    }
     Beacon b;
     b.x = p.pose.x + c * lx - s * ly;
     b.y = p.pose.y + s * lx + c * ly;
@@ -177,7 +189,7 @@ class BeaconSlam::Particles
     // R S R^T
     const double a = cr * h.sxx - sr * h.sxy, bb = cr * h.sxy - sr * h.syy;
     const double d = sr * h.sxx + cr * h.sxy, e = sr * h.sxy + cr * h.syy;
-    const double floor2 = settings.init_sigma_floor_m * settings.init_sigma_floor_m;
+    const double floor2 = settings.init_sigma_floor_m * settings.init_sigma_floor_m + grow2;
     b.sxx = a * cr - bb * sr + floor2;
     b.sxy = a * sr + bb * cr;
     b.syy = d * sr + e * cr + floor2;
@@ -212,7 +224,10 @@ class BeaconSlam::Particles
           prior = store.Get(p.map, job.index);
         }
         if (prior == nullptr) continue;
-        if (cm.enabled) {  // process noise of the calibration between range updates
+        if (cm.sampled) {  // jitter of the particle's own constant calibration
+          p.cal.scale += Normal(cm.scale_walk_sigma);
+          p.cal.bias_m += Normal(cm.bias_walk_sigma_m);
+        } else if (cm.enabled) {  // process noise of the calibration between range updates
           p.cal.s_ss += cm.scale_walk_sigma * cm.scale_walk_sigma;
           p.cal.s_bb += cm.bias_walk_sigma_m * cm.bias_walk_sigma_m;
         }
@@ -267,7 +282,10 @@ BeaconSlam::BeaconSlam(const BeaconSlamSettings& settings) : settings_(settings)
     ParticleState& p = *part.d;
     p.token = particles_->store.NewToken();
     p.heading_bias = particles_->Normal(settings_.heading_bias.prior_sigma_rad_per_m);
-    if (settings_.calibration.enabled) {
+    if (settings_.calibration.sampled) {
+      p.cal.scale = 1.0 + particles_->Normal(settings_.calibration.scale_prior_sigma);
+      p.cal.bias_m = particles_->Normal(settings_.calibration.bias_prior_sigma_m);
+    } else if (settings_.calibration.enabled) {
       p.cal.s_ss =
           settings_.calibration.scale_prior_sigma * settings_.calibration.scale_prior_sigma;
       p.cal.s_bb =

@@ -45,7 +45,13 @@ struct HeadingBiasModel {
 /// Online range calibration z = scale * d + bias, one Gaussian (scale, bias) per particle (global
 /// to all beacons), updated with every range (range_model.h); walk sigmas are its process noise.
 struct CalibrationModel {
-  bool enabled = true;  ///< mode = global; false: mode = none (scale 1, bias 0)
+  bool enabled = true;  ///< mode = global or sampled; false: mode = none (scale 1, bias 0)
+  /// mode = sampled: each particle draws its own constant (scale, bias) from the prior at the
+  /// start, jittered by the walk sigmas at every range update, and the particle weights choose
+  /// among them (no Kalman update of the calibration); a new beacon's seed is moved along the
+  /// ray from the robot to the particle's calibrated range. mode = global: a Gaussian per
+  /// particle, updated with each range (range_model.h).
+  bool sampled = false;
   double scale_prior_sigma = 0.03;
   double bias_prior_sigma_m = 0.3;
   double scale_walk_sigma = 0.0002;  ///< per range update
