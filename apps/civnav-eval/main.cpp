@@ -31,6 +31,7 @@
 #include "civnav/plot/plot.h"
 #include "civnav/runtime/program.h"
 #include "corners.h"
+#include "stripes.h"
 
 namespace {
 
@@ -57,6 +58,9 @@ struct Channels {
   std::string truth_corners = "GT_CORNERS";
   std::string truth_corners_ambiguous = "GT_CORNERS_AMBIGUOUS";
   std::string corners = "CIVNAV_CORNERS";
+  std::string truth_stripes = "GT_STRIPE_CENTRES";
+  std::string truth_reflections = "GT_STRIPE_REFLECTIONS";
+  std::string profiles = "CIVNAV_RANGE_PROFILES";
 };
 
 Channels LoadChannels(const std::string& path) {
@@ -72,6 +76,9 @@ Channels LoadChannels(const std::string& path) {
   c.corners = config.GetStringOr("channels", "corners", c.corners);
   c.truth_corners_ambiguous =
       config.GetStringOr("channels", "truth_corners_ambiguous", c.truth_corners_ambiguous);
+  c.truth_stripes = config.GetStringOr("channels", "truth_stripes", c.truth_stripes);
+  c.truth_reflections = config.GetStringOr("channels", "truth_reflections", c.truth_reflections);
+  c.profiles = config.GetStringOr("channels", "profiles", c.profiles);
   config.CheckAllUsed();
   return c;
 }
@@ -240,7 +247,13 @@ void PlotErrors(const ErrorStats& a, const ErrorStats* b, const std::string& tit
 }
 
 int Run(const std::string& truth_path, const std::string& run_path, const std::string& out,
-        const Channels& ch, double max_range_m, std::string* summary_line) {
+        const Channels& ch, double max_range_m, const std::string& reference,
+        std::string* summary_line) {
+  if (civnav::evalapp::LogHasChannel(truth_path, ch.truth_stripes)) {
+    civnav::evalapp::StripeEvalOptions o{ch.truth_stripes, ch.truth_reflections, ch.profiles,
+                                         reference};
+    return civnav::evalapp::RunStripes(truth_path, run_path, out, o, summary_line);
+  }
   if (civnav::evalapp::LogHasChannel(truth_path, ch.truth_corners)) {
     civnav::evalapp::CornerEvalOptions o;
     o.truth_channel = ch.truth_corners;
@@ -367,10 +380,10 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string truth, run, results, channels, max_range = "10";
+  std::string truth, run, results, channels, max_range = "10", reference;
   const std::string usage =
       "Usage: civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR [--channels FILE]\n"
-      "                   [--max-range M]\n"
+      "                   [--max-range M] [--reference RUN2.lcmlog]\n"
       "Scores a recorded run against the simulator's ground truth (GT_* channels) and writes\n"
       "report.md, errors.csv, summary.csv, chain_summary.csv and PNG plots into DIR.\n"
       "FILE: an INI whose [channels] section renames channels (keys truth, truth_chain,\n"
@@ -380,7 +393,13 @@ int main(int argc, char** argv) {
       "GT_CORNERS,\n"
       "CIVNAV_CORNERS), the corner lists are matched one-to-one within max(5 cm, 2 sigma) and\n"
       "within the range cap M (metres, default 10); report.md, corners_bands.csv (< 1 m, 1-3 m,\n"
-      "> 3 m), corners_f1_range.csv/.png and corner_matches.csv.\n";
+      "> 3 m), corners_f1_range.csv/.png and corner_matches.csv.\n"
+      "Stripes: when SIM.lcmlog holds GT_STRIPE_CENTRES (keys truth_stripes, truth_reflections,\n"
+      "profiles; defaults GT_STRIPE_CENTRES, GT_STRIPE_REFLECTIONS, CIVNAV_RANGE_PROFILES), the\n"
+      "range profiles' raw stripe centres are scored against the true ones: centre RMS against\n"
+      "the Cramer-Rao bound, right region over the reflection columns, profile error by r(k),\n"
+      "coverage; --reference RUN2.lcmlog (e.g. stripe-to-scan's reference path) adds the\n"
+      "two-path agreement. report.md, stripes_summary.csv, stripes_resolution.csv, PNG.\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -396,6 +415,7 @@ int main(int argc, char** argv) {
                        : a == "--results"   ? &results
                        : a == "--channels"  ? &channels
                        : a == "--max-range" ? &max_range
+                       : a == "--reference" ? &reference
                                             : nullptr;
     if (dst == nullptr || i + 1 >= argc) {
       std::cerr << "civnav-eval: bad option '" << a << "'\n" << usage;
@@ -440,7 +460,7 @@ int main(int argc, char** argv) {
   std::string summary, error;
   int status = 0;
   try {
-    status = Run(truth, run, results, LoadChannels(channels), max_range_m, &summary);
+    status = Run(truth, run, results, LoadChannels(channels), max_range_m, reference, &summary);
   } catch (const civnav::ConfigError& e) {
     error = std::string("configuration error: ") + e.what();
     status = 2;

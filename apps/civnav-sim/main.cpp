@@ -12,6 +12,7 @@
 #include "civnav/screen/config_io.h"
 #include "civnav/sim/displacement_sim.h"
 #include "rooms.h"
+#include "stripes.h"
 
 namespace {
 
@@ -179,7 +180,10 @@ int main(int argc, char** argv) {
       "[scenario] stream = beacons: a robot among ID'd beacons with degraded odometry, noisy\n"
       "ranges (scale, bias, NLOS, dropouts) and walkers with tags (config/beacons_*.ini).\n"
       "With [scenario] stream = rooms: seeded polygonal rooms with doorways and boxes seen by a\n"
-      "structured-light or lidar model, with the true corners (config/rooms_*_scenario.ini).",
+      "structured-light or lidar model, with the true corners (config/rooms_*_scenario.ini).\n"
+      "With [scenario] stream = stripes: GRAY8 line-laser stripe images of those rooms through a\n"
+      "stated camera and laser plane, with reflections, noise and the true stripe centres and\n"
+      "profile points (config/stripes_*_scenario.ini).",
       {{"spots", "CIVNAV_SPOTS", "out: laser_spots_t"},
        {"truth", "GT_DISPLACEMENT", "out: displacement_t, true module poses"},
        {"truth_chain", "GT_CHAIN", "out: chain_t, true station poses"},
@@ -193,7 +197,12 @@ int main(int argc, char** argv) {
        {"profiles", "CIVNAV_RANGE_PROFILES", "out: range_profile_t ([scenario] stream = rooms)"},
        {"truth_corners", "GT_CORNERS", "out: corner_list_t, the visible true corners"},
        {"truth_corners_ambiguous", "GT_CORNERS_AMBIGUOUS",
-        "out: corner_list_t, borderline true corners (neither required nor false)"}},
+        "out: corner_list_t, borderline true corners (neither required nor false)"},
+       {"stripe_images", "CIVNAV_STRIPE_IMAGES", "out: image_t ([scenario] stream = stripes)"},
+       {"truth_stripes", "GT_STRIPE_CENTRES",
+        "out: range_profile_t, the true stripe centre and profile point of each column"},
+       {"truth_reflections", "GT_STRIPE_REFLECTIONS",
+        "out: range_profile_t, the columns with a secondary reflection and its centre"}},
       false,
       {{"--seed", "N", "seed of the simulated noise, 0 .. 4294967295", "scenario", "seed"}}};
   return civnav::runtime::Main(
@@ -202,9 +211,10 @@ int main(int argc, char** argv) {
          const civnav::runtime::Options&) -> std::unique_ptr<civnav::runtime::Node> {
         // [scenario] stream: displacement (the modules, the default) or beacons (beacons.cpp).
         const std::string stream = c.GetChoiceOr("scenario", "stream", "displacement",
-                                                 {"displacement", "beacons", "rooms"});
+                                                 {"displacement", "beacons", "rooms", "stripes"});
         if (stream == "beacons") return civnav::simapp::MakeBeaconSimNode(c);
         if (stream == "rooms") return civnav::simapp::MakeRoomsSimNode(c);
+        if (stream == "stripes") return civnav::simapp::MakeStripesSimNode(c);
         return std::make_unique<SimNode>(c);
       });
 }
