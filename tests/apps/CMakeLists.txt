@@ -49,3 +49,7 @@ civnav_add_program_test(beacon_slam_programs_test SOURCES beacon_slam_test.cpp
 
 # civnav-sim rooms -> corner-extractor -> civnav-eval (corners) through file:// logs.
 civnav_add_program_test(rooms_programs_test SOURCES rooms_programs_test.cpp DEPS civnav::core)
+
+# civnav-sim's stripes stream -> stripe-to-scan (both paths) -> civnav-eval's stripe scoring.
+civnav_add_program_test(stripes_programs_test SOURCES stripes_programs_test.cpp
+  DEPS civnav::lcmtypes civnav::core)
