@@ -10,8 +10,9 @@
 #   civnav-sim -> stripe-to-scan (the config as shipped: the fast path) and
 #                 stripe-to-scan (the same config with [detector] path = reference)
 #   -> civnav-eval --truth SIM --run FAST --reference REFERENCE
-# and prints one table row per sigma from civnav-eval's stripes_summary.csv. STRIPE_CONFIG=FILE
-# runs it with another detector config.
+# and prints one table row per sigma from civnav-eval's stripes_summary.csv; then the reference
+# path scored alone (civnav-eval --run REFERENCE). STRIPE_CONFIG=FILE runs it with another
+# detector config.
 set -euo pipefail
 build=${1:-build}
 out=${2:-/tmp/civnav_stripes_sim}
@@ -44,6 +45,8 @@ for s in 1 2 3; do
   done
   "$eval" --truth "$out/sim$s.lcmlog" --run "$out/fast$s.lcmlog" \
     --reference "$out/reference$s.lcmlog" --results "$out/eval$s" > "$out/eval$s.summary"
+  "$eval" --truth "$out/sim$s.lcmlog" --run "$out/reference$s.lcmlog" \
+    --results "$out/eval_reference$s" > "$out/eval_reference$s.summary"
   # Columns of stripes_summary.csv: see apps/civnav-eval/stripes.cpp.
   python3 - "$out/eval$s/stripes_summary.csv" "$s" <<'PY'
 import csv, sys
@@ -55,5 +58,18 @@ print("| %s | %.4f | %.4f | %.2f | %d / %d (%.2f%%) | %.3f (%d) | %d | %d | %.4f
     i("reflection_columns"), 100.0 * i("reflection_right") / max(1, i("reflection_columns")),
     f("two_path_rms_px"), i("two_path_same"), i("two_path_other"), i("two_path_unpaired"),
     f("coverage")))
+PY
+done
+echo
+echo "| stripe sigma (px), reference path alone | centre RMS (px) | RMS / bound | right region, reflection columns | coverage |"
+echo "|---|---|---|---|---|"
+for s in 1 2 3; do
+  python3 - "$out/eval_reference$s/stripes_summary.csv" "$s" <<'PY'
+import csv, sys
+r = next(csv.DictReader(open(sys.argv[1])))
+print("| %s | %.4f | %.2f | %s / %s (%.2f%%) | %.4f |" % (
+    sys.argv[2], float(r["clean_rms_px"]), float(r["rms_over_crb"]), r["reflection_right"],
+    r["reflection_columns"], 100.0 * int(r["reflection_right"]) / max(1, int(r["reflection_columns"])),
+    float(r["coverage"])))
 PY
 done
