@@ -29,6 +29,7 @@
 
 #include <civnav/range_profile_t.hpp>
 #include "civnav/convert/screen.h"
+#include "civnav/convert/structured_light.h"
 #include "civnav/sim/stripes_sim.h"
 #include "civnav/structured_light/camera_io.h"
 
@@ -158,55 +159,37 @@ class StripesSimNode : public runtime::Node {
   }
 
  private:
-  range_profile_t Profile(int64_t utime, const std::string& suffix) const {
-    range_profile_t m{};
-    m.utime = utime;
-    m.source = name_ + suffix;
-    m.columns = tri_.camera().intrinsics().width;
-    return m;
-  }
-
+  // The truth as a profile message (convert::ToRangeProfileMessage); `quality` then carries the
+  // noise sigma / 255 for the centres, 1 for the reflections.
   range_profile_t Centres(int64_t utime, const std::vector<sim::StripeColumnTruth>& truth) const {
-    range_profile_t m = Profile(utime, ":centres");
-    const double s = std::hypot(render_.stripe_sigma_px, render_.blur_sigma_px);
+    sl::Profile p;
+    p.columns = static_cast<int64_t>(truth.size());
+    const double fwhm =
+        2.3548200450309493 * std::hypot(render_.stripe_sigma_px, render_.blur_sigma_px);
     for (size_t u = 0; u < truth.size(); ++u) {
       const sim::StripeColumnTruth& t = truth[u];
-      if (!t.stripe) continue;
-      range_point_t p{};
-      p.column = static_cast<int32_t>(u);
-      p.u_px = static_cast<double>(u);
-      p.v_px = t.v_px;
-      p.X_m = t.camera.x();
-      p.Y_m = t.camera.y();
-      p.Z_m = t.camera.z();
-      p.x_m = t.x_m;
-      p.z_m = t.z_m;
-      p.resolution_m = t.resolution_m;
-      p.quality = static_cast<float>(render_.noise_sigma / 255);
-      p.peak_contrast = static_cast<float>(render_.amplitude);
-      p.width_px = static_cast<float>(2.3548200450309493 * s);
-      m.points.push_back(p);
+      if (t.stripe)
+        p.points.push_back({static_cast<int>(u), static_cast<double>(u), t.v_px, t.camera, t.x_m,
+                            t.z_m, t.resolution_m, render_.amplitude, fwhm, 0});
     }
-    m.n_points = static_cast<int32_t>(m.points.size());
+    range_profile_t m = convert::ToRangeProfileMessage(utime, name_ + ":centres", "", p);
+    for (range_point_t& q : m.points) q.quality = static_cast<float>(render_.noise_sigma / 255);
     return m;
   }
 
   range_profile_t Reflections(int64_t utime,
                               const std::vector<sim::StripeColumnTruth>& truth) const {
-    range_profile_t m = Profile(utime, ":reflections");
+    sl::Profile p;
+    p.columns = static_cast<int64_t>(truth.size());
     for (size_t u = 0; u < truth.size(); ++u) {
       const sim::StripeColumnTruth& t = truth[u];
-      if (!t.reflection) continue;
-      range_point_t p{};
-      p.column = static_cast<int32_t>(u);
-      p.u_px = static_cast<double>(u);
-      p.v_px = t.reflection_v_px;
-      p.quality = 1;
-      p.peak_contrast = static_cast<float>(t.reflection_amplitude);
-      p.width_px = static_cast<float>(2.3548200450309493 * t.reflection_sigma_px);
-      m.points.push_back(p);
+      if (t.reflection)
+        p.points.push_back({static_cast<int>(u), static_cast<double>(u), t.reflection_v_px,
+                            Eigen::Vector3d::Zero(), 0, 0, 0, t.reflection_amplitude,
+                            2.3548200450309493 * t.reflection_sigma_px, 0});
     }
-    m.n_points = static_cast<int32_t>(m.points.size());
+    range_profile_t m = convert::ToRangeProfileMessage(utime, name_ + ":reflections", "", p);
+    for (range_point_t& q : m.points) q.quality = 1;
     return m;
   }
 

@@ -16,21 +16,10 @@ namespace sim = civnav::sim;
 namespace sl = civnav::structured_light;
 constexpr double kAlpha = 20 * M_PI / 180, kPy = 0.1;
 
-sl::CameraIntrinsics Intrinsics() {
-  sl::CameraIntrinsics k;
-  k.fx = k.fy = 500;
-  k.cx = 319.5;
-  k.cy = 239.5;
-  k.k1 = -0.12;
-  k.k2 = 0.03;
-  k.p1 = 0.0005;
-  k.p2 = -0.0004;
-  k.width = 640;
-  k.height = 480;
-  return k;
+// The tests' distorted camera (k1 = -0.30, ...; it does not fold in the image).
+sl::Triangulator Tri() {
+  return {sl::Camera(sl::testing::DistortedCamera()), sl::LaserPlane::Paper(kAlpha, kPy)};
 }
-
-sl::Triangulator Tri() { return {sl::Camera(Intrinsics()), sl::LaserPlane::Paper(kAlpha, kPy)}; }
 
 std::vector<sim::Segment2> Wall(double z, double x0 = -20, double x1 = 20) {
   return {{Eigen::Vector2d(x0, z), Eigen::Vector2d(x1, z)}};
