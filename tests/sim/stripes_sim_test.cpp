@@ -73,11 +73,11 @@ TEST(StripesSim, RenderedColumnCentroidIsTheTrueCentre) {
 }
 
 TEST(StripesSim, ReflectionDistributionOnASeed) {
-  const int w = 20000, h = 480;
+  const int w = 20000, h = 240;
   std::vector<sim::StripeColumnTruth> cols(w);
   for (auto& c : cols) {
     c.stripe = true;
-    c.v_px = 240.3;
+    c.v_px = 120.3;
   }
   sim::StripeRenderOptions o;  // 20% of columns, 30-120%, 1-3x, 10-100 px
   o.stripe_sigma_px = 1.5;
