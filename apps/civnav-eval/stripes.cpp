@@ -55,12 +55,14 @@ std::vector<eval::StripeDetection> Detections(const range_profile_t& m) {
 // states: peak_contrast the amplitude, width_px the FWHM, quality the noise sigma / 255, plus
 // 8-bit rounding), the reflections.
 eval::StripeTruthFrame TruthFrame(const range_profile_t& centres, const range_profile_t* refl) {
-  int width = centres.columns;
-  for (const range_point_t& p : centres.points) width = std::max(width, p.column + 1);
+  constexpr int kMaxWidth = 1 << 16;  // a corrupt column number allocates nothing huge
+  int width = std::min(centres.columns, kMaxWidth);
+  for (const range_point_t& p : centres.points)
+    if (p.column < kMaxWidth) width = std::max(width, p.column + 1);
   eval::StripeTruthFrame f(static_cast<size_t>(std::max(width, 0)));
   std::map<std::tuple<double, double, double>, double> crb;  // (amplitude, sigma, noise)
   for (const range_point_t& p : centres.points) {
-    if (p.column < 0) continue;
+    if (p.column < 0 || p.column >= width) continue;
     eval::StripeTruth t;
     t.v_px = p.v_px;
     t.x_m = p.x_m;

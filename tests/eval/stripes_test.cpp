@@ -65,9 +65,13 @@ TEST(StripeScorer, KnownAnswers) {
       {3, 133, 0, 1},         // wrong: on the reflection
       {5, 50, 0, 1},          // no truth there
       {3.5, 103.5, 0, 1},     // between 3 and 4: the truth interpolated (103.5), right, clean
+      {-1, 100, 0, 1},        // outside the image
+      {1e300, 100, 0, 1},     // far outside (a corrupt but finite message)
   };
   const auto m = sc.Add(f, d);
-  ASSERT_EQ(m.size(), 6u);
+  ASSERT_EQ(m.size(), 8u);
+  EXPECT_FALSE(m[6].has_truth);
+  EXPECT_FALSE(m[7].has_truth);
   EXPECT_NEAR(m[0].error_px, 0.1, 1e-12);
   EXPECT_TRUE(m[0].right);
   EXPECT_FALSE(m[3].right);
@@ -78,8 +82,8 @@ TEST(StripeScorer, KnownAnswers) {
   const ev::StripeScore& s = sc.score();
   EXPECT_EQ(s.frames, 1u);
   EXPECT_EQ(s.truth_columns, 5u);
-  EXPECT_EQ(s.detections, 6u);
-  EXPECT_EQ(s.without_truth, 1u);
+  EXPECT_EQ(s.detections, 8u);
+  EXPECT_EQ(s.without_truth, 3u);
   EXPECT_EQ(s.right, 4u);
   EXPECT_EQ(s.wrong, 1u);
   EXPECT_EQ(s.clean, 3u);  // columns 0, 2 and the point at 3.5 (nearest column 4)
@@ -114,12 +118,13 @@ TEST(TwoPathScore, KnownAnswers) {
       {5.5, 130, 0, 0},           // another region
       {6.5, 100.65, 0, 0},        // fast column 7 missing: unpaired
       {12, 101, 0, 0},            // beyond the fast points: unpaired
+      {1e300, 101, 0, 0},         // far outside any image: unpaired
   };
   ev::TwoPathScore t;
   t.Add(fast, ref);
   EXPECT_EQ(t.same, 2u);
   EXPECT_EQ(t.other, 1u);
-  EXPECT_EQ(t.unpaired, 2u);
+  EXPECT_EQ(t.unpaired, 3u);
   EXPECT_NEAR(t.Rms(), std::sqrt((0.01 + 0.04) / 2), 1e-9);
   EXPECT_TRUE(std::isnan(ev::TwoPathScore{}.Rms()));
 }

@@ -65,6 +65,11 @@ std::vector<StripeMatch> StripeScorer::Add(const StripeTruthFrame& truth,
   for (const StripeDetection& d : detections) {
     ++s_.detections;
     StripeMatch m;
+    if (!(d.u_px >= 0 && d.u_px <= w - 1)) {  // outside the image (or NaN): no truth there
+      ++s_.without_truth;
+      out.push_back(m);
+      continue;
+    }
     m.column = static_cast<int>(std::lround(d.u_px));
     const int k = static_cast<int>(std::floor(d.u_px));
     const double a = d.u_px - k;
@@ -123,9 +128,15 @@ double TwoPathScore::Rms() const { return same ? std::sqrt(sum2 / same) : kNaN; 
 
 void TwoPathScore::Add(const std::vector<StripeDetection>& fast,
                        const std::vector<StripeDetection>& second, double same_region_px) {
-  std::map<long, double> rows;  // integer column -> row
-  for (const StripeDetection& d : fast) rows[std::lround(d.u_px)] = d.v_px;
+  constexpr double kMaxColumn = 1e9;  // beyond any image: unpaired, not converted
+  std::map<long, double> rows;        // integer column -> row
+  for (const StripeDetection& d : fast)
+    if (std::abs(d.u_px) < kMaxColumn) rows[std::lround(d.u_px)] = d.v_px;
   for (const StripeDetection& d : second) {
+    if (!(std::abs(d.u_px) < kMaxColumn)) {
+      ++unpaired;
+      continue;
+    }
     const long k = static_cast<long>(std::floor(d.u_px));
     const double a = d.u_px - static_cast<double>(k);
     const auto i0 = rows.find(k);
