@@ -110,9 +110,9 @@ Region Measure(const float* I, int n, int begin, int end, int peak, const Detect
       }
   }
   // Centroid of I above max(threshold, the line through the values just outside the window) over
-  // the window peak +- expected width within the region: a neighbouring lobe's pedestal (a wide
-  // reflection close by) tilts that line instead of pulling the centre.
-  const int h = static_cast<int>(std::ceil(s.expected_width_px));
+  // the window peak +- max(expected, measured width) within the region: a neighbouring lobe's
+  // pedestal (a wide reflection close by) tilts that line instead of pulling the centre.
+  const int h = static_cast<int>(std::ceil(std::max(s.expected_width_px, r.width)));
   const int a = std::max(begin, peak - h), b = std::min(end - 1, peak + h);
   double sw = 0, swv = 0;
   const double ea = a > 0 ? I[a - 1] : s.threshold, eb = b < n - 1 ? I[b + 1] : s.threshold;

@@ -34,7 +34,8 @@
 //      earn its two ends: an isolated bright column, or a textured object whose lobes jump from
 //      column to column, loses to "no stripe" or to a continuous stripe beside it; such columns
 //      are counted as unsupported;
-//   4. the centre: the centroid of I - threshold over the region (kCentroid), or the vertex of a
+//   4. the centre: the centroid of I - threshold over the peak +- max(expected, measured) width
+//   (kCentroid), or the vertex of a
 //      least-squares parabola through ln(I - b) (kGaussian) or I (kParabola) over the rows at or
 //      above half height (at least the peak and its two neighbours); a
 //      saturated plateau (two or more rows at saturation_level around the peak) gives the middle
