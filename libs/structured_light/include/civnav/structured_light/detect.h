@@ -35,9 +35,9 @@
 //      column to column, loses to "no stripe" or to a continuous stripe beside it; such columns
 //      are counted as unsupported;
 //   4. the centre: the centroid of I - threshold over the peak +- max(expected, measured) width
-//   (kCentroid), or the vertex of a
-//      least-squares parabola through ln(I - b) (kGaussian) or I (kParabola) over the rows at or
-//      above half height (at least the peak and its two neighbours); a
+//      (kCentroid), or the vertex of a least-squares parabola through ln(I - b) (kGaussian) or I
+//      (kParabola) over the rows at or above half height (at least the peak and its two
+//      neighbours); a
 //      saturated plateau (two or more rows at saturation_level around the peak) gives the middle
 //      of the plateau instead, flagged saturated.
 // Reference path (DetectReference), as the paper does it: undistort the whole image (bilinear,
