@@ -1,3 +1,4 @@
+find_package(mrpt-maps REQUIRED)  # map_file.cpp: saved CBeaconMap files
 civnav_add_library(beacons
   SOURCES
     src/store.cpp
@@ -5,5 +6,8 @@ civnav_add_library(beacons
     src/trilateration.cpp
     src/settings.cpp
     src/slam.cpp
+    src/tags.cpp
+    src/align.cpp
+    src/map_file.cpp
   PUBLIC_DEPS civnav::core
-  PRIVATE_DEPS mrpt::bayes mrpt::obs mrpt::poses mrpt::random)
+  PRIVATE_DEPS mrpt::bayes mrpt::obs mrpt::poses mrpt::random mrpt::maps)

@@ -19,6 +19,20 @@ RangePrediction PredictRange(const Pose2& robot, double bx, double by, const Ran
   return p;
 }
 
+double RangeLogLikelihood(double nu, double Z, const RangeModel& m, double* inlier_prob) {
+  const double log_gauss = -0.5 * (std::log(2.0 * M_PI * Z) + nu * nu / Z);
+  const double log_in = std::log1p(-m.outlier_prob) + log_gauss;
+  if (m.outlier_prob > 0.0) {
+    const double log_out = std::log(m.outlier_prob / m.max_range_m);
+    const double hi = std::max(log_in, log_out);
+    const double ll = hi + std::log(std::exp(log_in - hi) + std::exp(log_out - hi));
+    *inlier_prob = std::exp(log_in - ll);
+    return ll;
+  }
+  *inlier_prob = 1.0;
+  return log_in;
+}
+
 RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeModel& m,
                          RangeCalibration& cal) {
   RangeUpdate u;
@@ -35,17 +49,7 @@ RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeM
   const double nu = z_m - p.range_m;
   u.innovation_m = nu;
   u.innovation_var = Z;
-  const double log_gauss = -0.5 * (std::log(2.0 * M_PI * Z) + nu * nu / Z);
-  const double log_in = std::log1p(-m.outlier_prob) + log_gauss;
-  if (m.outlier_prob > 0.0) {
-    const double log_out = std::log(m.outlier_prob / m.max_range_m);
-    const double hi = std::max(log_in, log_out);
-    u.log_likelihood = hi + std::log(std::exp(log_in - hi) + std::exp(log_out - hi));
-    u.inlier_prob = std::exp(log_in - u.log_likelihood);
-  } else {
-    u.log_likelihood = log_in;
-    u.inlier_prob = 1.0;
-  }
+  u.log_likelihood = RangeLogLikelihood(nu, Z, m, &u.inlier_prob);
   if (!std::isfinite(u.log_likelihood) || !(Z > 0.0)) {
     u.log_likelihood = -std::numeric_limits<double>::infinity();
     u.inlier_prob = 0.0;

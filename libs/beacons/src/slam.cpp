@@ -221,7 +221,7 @@ class BeaconSlam::Particles
             UpdateBeacon(b, p.pose, obs.sensedData[j].sensedDistance, settings.range, p.cal);
         log_w += u.log_likelihood;
         if (u.applied) {
-          store.Set(p.map, job.index, b, p.token);
+          if (!settings.fixed_beacons) store.Set(p.map, job.index, b, p.token);
         } else {
           ++counters.outliers;
         }

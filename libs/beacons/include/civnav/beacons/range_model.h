@@ -50,6 +50,10 @@ struct RangeUpdate {
   bool applied = false;         ///< the Kalman update was applied to the beacon
 };
 
+/// The mixture's log density of innovation `nu` with Gaussian variance `Z` (eq. 7 mixed with the
+/// uniform outlier density of `m`); *inlier_prob the posterior of the Gaussian component.
+double RangeLogLikelihood(double nu, double Z, const RangeModel& m, double* inlier_prob);
+
 /// Updates `b` (and `cal`, when its covariance is not zero) in place with range `z_m` from
 /// `robot`; returns the weight factor. A non-finite result leaves both unchanged and returns
 /// log_likelihood = -inf with applied = false.

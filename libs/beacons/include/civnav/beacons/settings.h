@@ -64,6 +64,9 @@ struct BeaconSlamSettings {
   int init_max_samples = 60;        ///< sliding window of gathered ranges per beacon
   double init_sigma_floor_m = 0.3;  ///< added (in quadrature) to a new beacon's sigma
   bool new_beacons = true;          ///< false: ranges to beacons not in the map are counted, unused
+  /// Localization only: beacons added as known (AddKnownBeacon) are never updated; their
+  /// covariance still enters each range's innovation variance. Set by the program, not a key.
+  bool fixed_beacons = false;
   double converged_sigma_m = 0.5;
   double ambiguous_share = 0.05;
 
