@@ -11,19 +11,31 @@ int main(int argc, char** argv) {
       "the robot's radio (tag_id -1); new beacons are trilaterated from the ranges gathered while\n"
       "the robot moves, mirror ambiguities kept until the data decides; range scale, bias and an\n"
       "odometry heading bias are estimated online. The first odometry message sets the start pose\n"
-      "(its integrated pose). Ranges of people's tags are counted (tag_range), not used yet.\n"
+      "(its integrated pose). [map] mode = localize localizes the robot on a saved map ([map] "
+      "file:\n"
+      "beacons.mrpt or beacons.csv, and/or [survey] beacons), beacons fixed; mode = toa is the\n"
+      "conventional baseline (the robot by ToA trilateration on those beacons). [survey] beacons\n"
+      "tie a SLAM map and path to the site (rigid SE(2) fit at the end). People's tags (tag_id >=\n"
+      "0): a particle filter per tag on the live map, published as they range; at the end re-run\n"
+      "on the finished map for tags.csv, with ToA trilateration beside it.\n"
       "It never reads GT_* channels. With --results DIR it writes beacons.csv, path.tum (TUM, the\n"
-      "final best path, one pose per odometry step), map.png and beacons.mrpt (an\n"
-      "mrpt::maps::CBeaconMap, serialized).",
+      "final best path, one pose per odometry step; toa: one per fix), tags.csv, map.png,\n"
+      "tags.png and beacons.mrpt (an mrpt::maps::CBeaconMap, serialized).",
       {{"odometry", "CIVNAV_ODOMETRY", "in: odometry_t"},
-       {"ranges", "CIVNAV_BEACON_RANGES", "in: beacon_ranges_t (tag_id -1: the robot's radio)"},
+       {"ranges", "CIVNAV_BEACON_RANGES",
+        "in: beacon_ranges_t (tag_id -1: the robot's radio; >= 0: a person's tag)"},
        {"pose", "CIVNAV_ROBOT_POSE", "out: pose2d_t (id -1), after each odometry step"},
        {"map", "CIVNAV_BEACON_MAP",
         "out: beacon_map_t, the initialised beacons after each range "
-        "update"}},
+        "update"},
+       {"tags", "CIVNAV_TAG_POSES",
+        "out: pose2d_t (id = tag id, x-y covariance), after each tag ranging epoch"}},
       true,
       {{"--seed", "N", "random seed of the particle filter", "particles", "seed"},
-       {"--particles", "N", "particle count", "particles", "count"}}};
+       {"--particles", "N", "particle count", "particles", "count"},
+       {"--mode", "slam|localize|toa", "what to estimate ([map] mode)", "map", "mode"},
+       {"--map", "FILE", "a saved map for localize/toa: beacons.mrpt or beacons.csv", "map",
+        "file"}}};
   return civnav::runtime::Main(
       argc, argv, spec, [](const civnav::Config& config, const civnav::runtime::Options& options) {
         return std::make_unique<civnav::apps::BeaconSlamNode>(config, options);

@@ -8,3 +8,6 @@ add_executable(civnav_plaza_first_run plaza_first_run.cpp)
 target_link_libraries(civnav_plaza_first_run PRIVATE civnav::beacons)
 add_executable(civnav_beacons_plot plot_cost.cpp)
 target_link_libraries(civnav_beacons_plot PRIVATE civnav::plot)
+# Tags of beacon-slam against the simulator's GT_TAG_POSES (docs/beacons.md, "Tags").
+add_executable(civnav_score_tags score_tags.cpp)
+target_link_libraries(civnav_score_tags PRIVATE civnav::beacons civnav::core civnav::lcmtypes LCM::lcm)

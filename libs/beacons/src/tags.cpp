@@ -56,6 +56,17 @@ TagTracker::TagTracker(const TagFilterSettings& settings, const std::vector<Know
   if (!settings_.IsValid(&error)) throw std::invalid_argument("TagTracker: " + error);
   settings_.toa.dz_m = settings_.range.dz_m;
   settings_.toa.sigma_m = settings_.range.sigma_m;
+  SetMap(map, settings_.calibration);
+}
+
+void TagTracker::SetMap(const std::vector<KnownBeacon>& map, const RangeCalibration& calibration) {
+  if (!(calibration.scale > 0 && std::isfinite(calibration.scale) &&
+        std::isfinite(calibration.bias_m))) {
+    throw std::invalid_argument("TagTracker: calibration: scale > 0 and bias finite");
+  }
+  settings_.calibration = calibration;
+  usable_.clear();  // holds pointers into map_
+  map_.clear();
   for (const KnownBeacon& b : map) {
     if (!(std::isfinite(b.x) && std::isfinite(b.y) && b.sxx >= 0 && b.syy >= 0 &&
           b.sxx * b.syy >= b.sxy * b.sxy)) {

@@ -87,6 +87,11 @@ class TagTracker {
   TagTracker(const TagTracker&) = delete;
   TagTracker& operator=(const TagTracker&) = delete;
 
+  /// Replaces the map and the calibration (the live map moved), keeping every tag's particles.
+  /// Throws std::invalid_argument as the constructor.
+  void SetMap(const std::vector<KnownBeacon>& map, const RangeCalibration& calibration);
+  size_t MapSize() const { return map_.size(); }
+
   /// The ranges of tag `tag` at one instant. True and *out set when an estimate was made; bad
   /// ranges are counted and skipped, an epoch older than the tag's last is counted and skipped.
   bool Update(int32_t tag, int64_t utime, const std::vector<TagRange>& ranges, TagEstimate* out);

@@ -1,0 +1,30 @@
+// civnav_score_tags LOG RESULTS_DIR: beacon-slam's tags.csv against the log's GT_TAG_POSES
+// (tag_score.h), printed per method.
+#include <cstdio>
+#include <exception>
+
+#include "tag_score.h"
+
+int main(int argc, char** argv) {
+  if (argc != 3) {
+    std::fprintf(stderr, "usage: %s LOG.lcmlog RESULTS_DIR\n", argv[0]);
+    return 2;
+  }
+  try {
+    const civnav::bench::TagScores s = civnav::bench::ScoreTags(argv[1], argv[2]);
+    if (s.map_fitted) {
+      std::printf("map SE(2) fit to GT_BEACONS: rotation %.4f rad, translation (%.3f, %.3f) m\n",
+                  s.map_fit.theta, s.map_fit.tx, s.map_fit.ty);
+    }
+    for (const auto& [name, t] : {std::make_pair("pf", s.pf), std::make_pair("toa", s.toa)}) {
+      std::printf(
+          "%-3s: %zu of %zu true poses estimated; RMSE %.3f m (max %.3f) truth frame, %.3f m "
+          "(max %.3f) after the map's SE(2) fit\n",
+          name, t.matched, t.truth, t.rms, t.max, t.rms_map_se2, t.max_map_se2);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
