@@ -74,9 +74,8 @@ BeaconSlamNode::Mode ReadMode(const Config& c) {
 beacons::BeaconSlamSettings SlamSettings(const Config& c, BeaconSlamNode::Mode mode) {
   beacons::BeaconSlamSettings s = beacons::LoadBeaconSlamSettings(c);
   if (mode != BeaconSlamNode::Mode::kSlam) {
-    if (c.Has("map", "new_beacons") && c.GetBool("map", "new_beacons")) {
-      c.Fail("map", "new_beacons", "must be false with mode = localize or toa (the map is fixed)");
-    }
+    // The map is fixed: ranges to IDs not in it are counted (unknown_beacon), whatever
+    // [map] new_beacons says (so the shipped config serves with --mode localize).
     s.new_beacons = false;
     s.fixed_beacons = true;
   }
@@ -532,6 +531,11 @@ void BeaconSlamNode::Finish(runtime::Context& ctx) {
   ctx.SetSummaryField("weight_resets", std::to_string(c.weight_resets));
   ctx.SetSummaryField("outlier_pairs", std::to_string(c.outliers));
   ctx.SetSummaryField("particles", std::to_string(slam_.ParticleCount()));
+  if (mode_ != Mode::kToa) {
+    const beacons::RangeCalibration cal = slam_.MeanCalibration();
+    ctx.SetSummaryField("range_scale", cal.scale);
+    ctx.SetSummaryField("range_bias_m", cal.bias_m);
+  }
   ctx.SetSummaryField("filter_cpu_s", filter_cpu_s_);
   if (!options_.results_dir.empty()) WriteResults(r);
 }

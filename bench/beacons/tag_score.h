@@ -10,6 +10,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -35,6 +37,61 @@ struct TagScores {
   bool map_fitted = false;
   beacons::Rigid2 map_fit;
 };
+
+/// GT_BEACONS of a log as a beacons.csv (id,x,y,sxx,sxy,syy; covariance sigma_m^2): a "saved map"
+/// for evaluating localization-only runs on a simulated or surveyed log, never for the estimator's
+/// own input otherwise. Returns the number of beacons written.
+inline size_t WriteTruthMap(const std::string& log_path, const std::string& csv_path,
+                            double sigma_m) {
+  lcm::LogFile log(log_path, "r");
+  if (!log.good()) throw std::runtime_error("cannot read " + log_path);
+  CsvWriter csv(csv_path, {"id", "x", "y", "sxx", "sxy", "syy"});
+  size_t n = 0;
+  for (const lcm::LogEvent* e = log.readNextEvent(); e; e = log.readNextEvent()) {
+    if (e->channel != "GT_BEACONS") continue;
+    beacon_map_t m;
+    if (m.decode(e->data, 0, e->datalen) < 0) continue;
+    for (const beacon_t& b : m.beacons) {
+      csv.Row({static_cast<double>(b.id), b.x_m, b.y_m, sigma_m * sigma_m, 0.0, sigma_m * sigma_m});
+      ++n;
+    }
+    break;
+  }
+  csv.Flush();
+  return n;
+}
+
+/// path.tum against the log's GT_POSE: each truth pose with the path pose nearest in time, RMS in
+/// the truth frame (*rows: the path's rows). For the robot path of any mode.
+inline double PathAteTruthFrame(const std::string& log_path, const std::string& results_dir,
+                                size_t* rows) {
+  std::vector<std::pair<double, std::pair<double, double>>> path;  // t, (x, y)
+  {
+    std::ifstream in(results_dir + "/path.tum");
+    double t, x, y, z, qx, qy, qz, qw;
+    while (in >> t >> x >> y >> z >> qx >> qy >> qz >> qw) path.push_back({t, {x, y}});
+  }
+  *rows = path.size();
+  if (path.empty()) return std::numeric_limits<double>::quiet_NaN();
+  lcm::LogFile log(log_path, "r");
+  if (!log.good()) throw std::runtime_error("cannot read " + log_path);
+  double sum = 0.0;
+  size_t n = 0;
+  for (const lcm::LogEvent* e = log.readNextEvent(); e; e = log.readNextEvent()) {
+    if (e->channel != "GT_POSE") continue;
+    pose2d_t m;
+    if (m.decode(e->data, 0, e->datalen) < 0) continue;
+    const double tg = 1e-6 * static_cast<double>(m.utime);
+    auto it = std::lower_bound(path.begin(), path.end(), tg,
+                               [](const auto& p, double t) { return p.first < t; });
+    if (it == path.end()) --it;
+    if (it != path.begin() && std::fabs((it - 1)->first - tg) < std::fabs(it->first - tg)) --it;
+    const double dx = it->second.first - m.x_m, dy = it->second.second - m.y_m;
+    sum += dx * dx + dy * dy;
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : std::numeric_limits<double>::quiet_NaN();
+}
 
 inline TagScores ScoreTags(const std::string& log_path, const std::string& results_dir) {
   std::map<std::pair<int64_t, int32_t>, std::pair<double, double>> truth;
