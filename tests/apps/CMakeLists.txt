@@ -45,7 +45,9 @@ add_dependencies(beacon_import_test civnav-export)
 # removed, bad input, --seed/--particles, and Plaza 1 through civnav-import (when present).
 find_package(mrpt-maps REQUIRED)
 civnav_add_program_test(beacon_slam_programs_test SOURCES beacon_slam_test.cpp
-  DEPS civnav::runtime civnav::lcmtypes mrpt::maps mrpt::io)
+  DEPS civnav::runtime civnav::lcmtypes civnav::beacons mrpt::maps mrpt::io)
+# The tag scorer of bench/beacons (tag_score.h).
+target_include_directories(beacon_slam_programs_test PRIVATE ${PROJECT_SOURCE_DIR}/bench/beacons)
 
 # civnav-sim rooms -> corner-extractor -> civnav-eval (corners) through file:// logs.
 civnav_add_program_test(rooms_programs_test SOURCES rooms_programs_test.cpp DEPS civnav::core)

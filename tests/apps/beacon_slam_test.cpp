@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 #include <mrpt/io/CFileInputStream.h>
+#include <mrpt/io/CFileOutputStream.h>
 #include <mrpt/maps/CBeaconMap.h>
 #include <mrpt/serialization/CArchive.h>
 #include <civnav/beacon_map_t.hpp>
@@ -24,6 +25,7 @@
 #include "apps_test_util.h"
 #include "civnav/runtime/validate.h"
 #include "log_events.h"
+#include "tag_score.h"  // bench/beacons: tags.csv against GT_TAG_POSES
 
 namespace civnav {
 namespace {
@@ -274,7 +276,7 @@ TEST_P(SimulatedLog, EveryBeaconMappedAndOnePosePerOdometryStep) {
   EXPECT_EQ(Field(out, "beacons"), std::to_string(truth[0].beacons.size()));
   EXPECT_FALSE(Field(out, "filter_cpu_s").empty()) << out;
   EXPECT_FALSE(Field(out, "resamplings").empty()) << out;
-  EXPECT_EQ(out.find("tag_range") != std::string::npos, sc.tags) << out;
+  EXPECT_EQ(Field(out, "tag_epochs") != "0", sc.tags) << out;
   // Published as it runs: one pose per odometry step, maps after range updates, all valid.
   const auto events = ReadEvents(d / "out.lcmlog");
   EXPECT_EQ(Messages<pose2d_t>(events, "CIVNAV_ROBOT_POSE").size(), odometry.size());
@@ -283,6 +285,35 @@ TEST_P(SimulatedLog, EveryBeaconMappedAndOnePosePerOdometryStep) {
   EXPECT_EQ(maps.back().beacons.size(), truth[0].beacons.size());
   EXPECT_EQ(CountBeaconsInMrptFile(d / "res/beacons.mrpt"), truth[0].beacons.size());
   EXPECT_TRUE(std::filesystem::file_size(d / "res/map.png") > 1000);
+  // Tags: live on CIVNAV_TAG_POSES, and tags.csv on the finished map against GT_TAG_POSES.
+  const auto live_tags = Messages<pose2d_t>(events, "CIVNAV_TAG_POSES");
+  const std::string header = ReadText(d / "res/tags.csv").substr(0, 40);
+  EXPECT_EQ(header.rfind("utime,tag,x,y,sxx,sxy,syy,method\n", 0), 0u) << header;
+  if (!sc.tags) {
+    EXPECT_TRUE(live_tags.empty());
+    return;
+  }
+  const auto tag_truth = Messages<pose2d_t>(in, "GT_TAG_POSES");
+  EXPECT_GT(live_tags.size(), tag_truth.size() * 9 / 10);
+  for (const auto& t : live_tags) {
+    EXPECT_TRUE(t.id >= 0 && t.id <= 2) << t.id;
+    EXPECT_GT(t.covariance[0][0], 0.0);
+  }
+  EXPECT_FALSE(Field(out, "tag_latency_median_ms").empty()) << out;
+  EXPECT_FALSE(Field(out, "tag_latency_max_ms").empty()) << out;
+  EXPECT_TRUE(std::filesystem::file_size(d / "res/tags.png") > 1000);
+  const bench::TagScores ts = bench::ScoreTags(log, d / "res");
+  std::printf(
+      "%s tags: pf RMSE %.3f m truth frame, %.3f m after the map's SE(2) fit (max %.3f); toa "
+      "%.3f / %.3f m (max %.3f); %zu/%zu and %zu/%zu estimated\n",
+      sc.file, ts.pf.rms, ts.pf.rms_map_se2, ts.pf.max_map_se2, ts.toa.rms, ts.toa.rms_map_se2,
+      ts.toa.max_map_se2, ts.pf.matched, ts.pf.truth, ts.toa.matched, ts.toa.truth);
+  EXPECT_EQ(ts.pf.matched, tag_truth.size());  // every epoch on the finished map
+  EXPECT_GT(ts.toa.matched, tag_truth.size() * 9 / 10);
+  // The target, 0.5 m on the SLAM map (measured 0.14 m: docs/beacons.md).
+  EXPECT_LT(ts.pf.rms_map_se2, 0.3);
+  EXPECT_LT(ts.pf.max_map_se2, 1.5);
+  EXPECT_LT(ts.toa.rms_map_se2, 0.5);
 }
 
 INSTANTIATE_TEST_SUITE_P(BeaconSlamProgram, SimulatedLog,
@@ -295,9 +326,10 @@ INSTANTIATE_TEST_SUITE_P(BeaconSlamProgram, SimulatedLog,
                            return name.substr(8, name.size() - 12);
                          });
 
-TEST(BeaconSlamProgram, GroundTruthChannelsRemovedGiveIdenticalOutputs) {
+// A scenario's log and the same log with every GT_* event removed give byte-identical outputs.
+void CheckGroundTruthRemoval(const std::string& scenario) {
   Dir d("bslam_gt");
-  const std::string log = Simulate(d, "beacons_plaza_like.ini");
+  const std::string log = Simulate(d, scenario);
   {
     lcm::LogFile in(log, "r"), out(d / "nogt.lcmlog", "w");
     ASSERT_TRUE(in.good() && out.good());
@@ -319,9 +351,18 @@ TEST(BeaconSlamProgram, GroundTruthChannelsRemovedGiveIdenticalOutputs) {
   const std::string a_log = ReadText(d / "a.lcmlog");
   EXPECT_GT(a_log.size(), 1000u);
   EXPECT_EQ(a_log, ReadText(d / "b.lcmlog"));
-  for (const char* f : {"beacons.csv", "path.tum", "beacons.mrpt"}) {
+  for (const char* f : {"beacons.csv", "path.tum", "beacons.mrpt", "tags.csv"}) {
     EXPECT_EQ(ReadText(d / (std::string("a/") + f)), ReadText(d / (std::string("b/") + f))) << f;
   }
+}
+
+TEST(BeaconSlamProgram, GroundTruthChannelsRemovedGiveIdenticalOutputs) {
+  CheckGroundTruthRemoval("beacons_plaza_like.ini");
+}
+
+// The same with the walkers' tags: the live tag poses (in the output log) and tags.csv too.
+TEST(BeaconSlamProgram, GroundTruthChannelsRemovedGiveIdenticalTags) {
+  CheckGroundTruthRemoval("beacons_walkers.ini");
 }
 
 TEST(BeaconSlamProgram, SeedAndParticlesFromTheCommandLine) {
@@ -379,26 +420,42 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
         r.n_ranges = static_cast<int16_t>(r.ranges.size());
         Write(&log, "CIVNAV_BEACON_RANGES", r);
       }
-      if (k == 61) {
+      if (k == 61 || k >= 181) {
+        // A person's tag 4 between the beacons; late on, bad tag input.
         beacon_ranges_t t{};
         t.utime = o.utime;
         t.tag_id = 4;
-        t.ranges = {{1, 3.0, 0.0}, {2, 4.0, 0.0}};
-        t.n_ranges = 2;
+        t.ranges = {{1, std::hypot(15 - bx[0], 1 - by[0]), 0.0},
+                    {2, std::hypot(15 - bx[1], 1 - by[1]), 0.0}};
+        // The runtime's validation rejects a message with a NaN (`nan`) or negative (`value`)
+        // range, and one older than the channel's last (`backwards`), before the node sees it.
+        if (k == 183) t.ranges.push_back({1, std::nan(""), 0.0});  // rejected: nan
+        if (k == 185) t.ranges.push_back({9, 3.0, 0.0});           // counted: tag_unknown_beacon
+        if (k == 187) t.ranges.push_back({2, 1000.0, 0.0});        // counted: tag_bad_range
+        if (k == 189) t.utime -= 250000;                           // rejected: backwards
+        if (k == 191) t.ranges = {{9, 3.0, 0.0}};                  // rejected: tag_no_usable_range
+        t.n_ranges = static_cast<int16_t>(t.ranges.size());
         Write(&log, "CIVNAV_BEACON_RANGES", t);
       }
     }
   }
   std::string out;
   ASSERT_EQ(RunSlam(kShipped, d / "bad.lcmlog", d / "out.lcmlog", d / "res", "", &out), 0) << out;
-  for (const char* kind : {"before_odometry 1", "nan 1", "value 1", "out_of_order 1",
-                           "odometry_jump 1", "bad_range 1", "tag_range 2", "odometry_gap 1"}) {
+  for (const char* kind : {"before_odometry 1", "value 1", "out_of_order 1", "odometry_jump 1",
+                           "bad_range 1", "odometry_gap 1", "nan 2", "tag_unknown_beacon 2",
+                           "tag_bad_range 1", "backwards 1", "tag_no_usable_range 1"}) {
     EXPECT_NE(out.find(kind), std::string::npos) << kind << ": " << out;
   }
   const auto events = ReadEvents(d / "out.lcmlog");
   const auto poses = Messages<pose2d_t>(events, "CIVNAV_ROBOT_POSE");
   EXPECT_EQ(poses.size(), 200u);                        // 201 odometry messages, one jump rejected
   Messages<beacon_map_t>(events, "CIVNAV_BEACON_MAP");  // each valid (finite)
+  // Tag 4's epochs on the live map, each valid (finite), the bad ones left out.
+  const auto tags = Messages<pose2d_t>(events, "CIVNAV_TAG_POSES");
+  EXPECT_GE(tags.size(), 15u);
+  EXPECT_LE(tags.size(), 18u);  // 21 epochs, 3 rejected, the first maybe before the map
+  for (const auto& t : tags) EXPECT_EQ(t.id, 4);
+  EXPECT_EQ(Field(out, "tag_epochs"), "19") << out;  // those the runtime rejected are not kept
   size_t rows = 0;
   ScorePath(d / "res/path.tum", {}, &rows);
   EXPECT_EQ(rows, 200u);
@@ -418,6 +475,124 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
   for (const auto& p : Messages<pose2d_t>(ReadEvents(d / "out2.lcmlog"), "CIVNAV_ROBOT_POSE")) {
     EXPECT_TRUE(std::isfinite(p.x_m));
   }
+}
+
+// The beacons of GT_BEACONS as an MRPT beacon map file (as beacon-slam writes beacons.mrpt).
+void WriteMrptMap(const beacon_map_t& truth, double sigma, const std::string& path) {
+  mrpt::maps::CBeaconMap bm;
+  for (const beacon_t& t : truth.beacons) {
+    mrpt::maps::CBeacon b;
+    b.m_ID = t.id;
+    b.m_typePDF = mrpt::maps::CBeacon::pdfGauss;
+    b.m_locationGauss.mean = mrpt::poses::CPoint3D(t.x_m, t.y_m, 0.0);
+    b.m_locationGauss.cov.setZero();
+    b.m_locationGauss.cov(0, 0) = b.m_locationGauss.cov(1, 1) = sigma * sigma;
+    bm.push_back(b);
+  }
+  mrpt::io::CFileOutputStream f(path);
+  auto arch = mrpt::serialization::archiveFrom(f);
+  arch << bm;
+}
+
+// Localization only on a map file the test writes (the scenario's true beacons, 10 cm): the
+// beacons stay where the file puts them, the path is in the map's frame; the CSV and the MRPT
+// file give the same run. And the ToA baseline on the same map.
+TEST(BeaconSlamProgram, LocalizationOnlyAndToaOnASavedMap) {
+  Dir d("bslam_loc");
+  const std::string log = Simulate(d, "beacons_plaza_like.ini");
+  const auto in = ReadEvents(log);
+  const auto truth = Messages<beacon_map_t>(in, "GT_BEACONS");
+  ASSERT_EQ(truth.size(), 1u);
+  ASSERT_EQ(bench::WriteTruthMap(log, d / "map.csv", 0.1), truth[0].beacons.size());
+  WriteMrptMap(truth[0], 0.1, d / "map.mrpt");
+  const std::string cfg = SimConfig(d);
+  std::string out;
+  ASSERT_EQ(
+      RunSlam(cfg, log, d / "a.lcmlog", d / "a", "--mode localize --map " + (d / "map.csv"), &out),
+      0)
+      << out;
+  EXPECT_EQ(Field(out, "mode"), "localize") << out;
+  const std::vector<Row> rows = ReadBeaconsCsv(d / "a/beacons.csv");
+  ASSERT_EQ(rows.size(), truth[0].beacons.size());
+  const Errors b = ScoreBeacons(rows, truth[0]);
+  EXPECT_LT(b.max, 1e-9);  // fixed
+  size_t path_rows = 0;
+  const auto gt_pose = Messages<pose2d_t>(in, "GT_POSE");
+  const Errors p = ScorePath(d / "a/path.tum", gt_pose, &path_rows);
+  EXPECT_EQ(path_rows, Messages<odometry_t>(in, "CIVNAV_ODOMETRY").size());
+  std::printf("localize: path ATE %.3f m truth frame; %s\n", p.rms, out.c_str());
+  EXPECT_LT(p.rms, 0.5);  // SLAM on the same log: 1.10 m in the truth frame
+  ASSERT_EQ(
+      RunSlam(cfg, log, d / "b.lcmlog", d / "b", "--mode localize --map " + (d / "map.mrpt"), &out),
+      0)
+      << out;
+  EXPECT_EQ(ReadText(d / "a/path.tum"), ReadText(d / "b/path.tum"));
+  // The conventional baseline: a fix per ranging epoch (plaza_like ranges one beacon at a time:
+  // the last 4 s of ranges, moved by odometry, as config/beacons_toa.ini).
+  WriteText(d / "toa.ini", ReadText(cfg) + "\n[toa]\nwindow_s = 4\n");
+  ASSERT_EQ(RunSlam(d / "toa.ini", log, d / "c.lcmlog", d / "c",
+                    "--mode toa --map " + (d / "map.csv"), &out),
+            0)
+      << out;
+  ASSERT_FALSE(ReadText(d / "c/path.tum").empty()) << out;
+  const Errors t = ScorePath(d / "c/path.tum", gt_pose, &path_rows);
+  std::printf("toa: path ATE %.3f m truth frame, %zu fixes; %s\n", t.rms, path_rows, out.c_str());
+  EXPECT_GT(path_rows, 100u);
+  EXPECT_EQ(Field(out, "toa_fixes"), std::to_string(path_rows));
+  EXPECT_LT(t.rms, 3.0);    // measured 1.66 m (no outlier model, no calibration: docs/beacons.md)
+  EXPECT_GT(t.rms, p.rms);  // the filter on the same map is better
+  const auto fixes = Messages<pose2d_t>(ReadEvents(d / "c.lcmlog"), "CIVNAV_ROBOT_POSE");
+  EXPECT_EQ(fixes.size(), path_rows);
+  // Localize without a map is a configuration error naming the key.
+  EXPECT_EQ(RunSlam(cfg, log, d / "e.lcmlog", "", "--mode localize", &out), 2) << out;
+  EXPECT_NE(out.find("[map]"), std::string::npos) << out;
+}
+
+// SLAM tied to the site by three surveyed beacons: the survey is the truth moved by a known
+// rotation and translation, and the whole map and path come out in the survey's frame.
+TEST(BeaconSlamProgram, SurveyedBeaconsTieTheMapToTheSite) {
+  Dir d("bslam_survey");
+  const std::string log = Simulate(d, "beacons_plaza_like.ini");
+  const auto in = ReadEvents(log);
+  const auto truth = Messages<beacon_map_t>(in, "GT_BEACONS");
+  ASSERT_EQ(truth.size(), 1u);
+  ASSERT_GE(truth[0].beacons.size(), 3u);
+  const double a = 0.7, tx = 120.0, ty = -45.0;
+  const auto site = [&](double x, double y) {
+    return Xy{std::cos(a) * x - std::sin(a) * y + tx, std::sin(a) * x + std::cos(a) * y + ty};
+  };
+  std::string survey = "\n[survey]\nbeacons = ";
+  beacon_map_t moved = truth[0];
+  for (size_t i = 0; i < moved.beacons.size(); ++i) {
+    const Xy q = site(moved.beacons[i].x_m, moved.beacons[i].y_m);
+    moved.beacons[i].x_m = q.x;
+    moved.beacons[i].y_m = q.y;
+    if (i < 3) {
+      char buf[128];
+      std::snprintf(buf, sizeof buf, "%s%d %.6f %.6f", i ? ", " : "", moved.beacons[i].id, q.x,
+                    q.y);
+      survey += buf;
+    }
+  }
+  WriteText(d / "survey.ini", ReadText(SimConfig(d)) + survey + "\n");
+  std::string out;
+  ASSERT_EQ(RunSlam(d / "survey.ini", log, d / "a.lcmlog", d / "a", "", &out), 0) << out;
+  EXPECT_EQ(Field(out, "survey_beacons"), "3") << out;
+  const Errors b = ScoreBeacons(ReadBeaconsCsv(d / "a/beacons.csv"), moved);
+  std::vector<pose2d_t> gt = Messages<pose2d_t>(in, "GT_POSE");
+  for (pose2d_t& g : gt) {
+    const Xy q = site(g.x_m, g.y_m);
+    g.x_m = q.x;
+    g.y_m = q.y;
+  }
+  size_t rows = 0;
+  const Errors p = ScorePath(d / "a/path.tum", gt, &rows);
+  std::printf("survey: beacons RMS %.3f max %.3f m, path ATE %.3f m in the site frame; %s\n", b.rms,
+              b.max, p.rms, out.c_str());
+  // In the site frame without any further fit (after SE(2) the map alone is 0.15 / 0.21 m).
+  EXPECT_LT(b.rms, 0.5);
+  EXPECT_LT(b.max, 1.0);
+  EXPECT_LT(p.rms, 0.6);
 }
 
 TEST(BeaconSlamProgram, Plaza1ThroughTheImporter) {
