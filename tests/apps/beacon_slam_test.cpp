@@ -543,6 +543,14 @@ TEST(BeaconSlamProgram, LocalizationOnlyAndToaOnASavedMap) {
   EXPECT_GT(t.rms, p.rms);  // the filter on the same map is better
   const auto fixes = Messages<pose2d_t>(ReadEvents(d / "c.lcmlog"), "CIVNAV_ROBOT_POSE");
   EXPECT_EQ(fixes.size(), path_rows);
+  // The shipped configs of both modes load and select them.
+  for (const char* m : {"localize", "toa"}) {
+    ASSERT_EQ(RunSlam(std::string(CIVNAV_SOURCE_DIR) + "/config/beacons_" + m + ".ini", log,
+                      d / "f.lcmlog", "", "--map " + (d / "map.csv"), &out),
+              0)
+        << out;
+    EXPECT_EQ(Field(out, "mode"), m) << out;
+  }
   // Localize without a map is a configuration error naming the key.
   EXPECT_EQ(RunSlam(cfg, log, d / "e.lcmlog", "", "--mode localize", &out), 2) << out;
   EXPECT_NE(out.find("[map]"), std::string::npos) << out;
