@@ -226,10 +226,21 @@ std::string SimConfig(const Dir& d) {
   return d / "sim.ini";
 }
 
-std::string Simulate(const Dir& d, const std::string& scenario) {
+// Runs civnav-sim on config/<scenario>; `edit` (from, to) changes one line of a copy first.
+std::string Simulate(const Dir& d, const std::string& scenario,
+                     const std::pair<std::string, std::string>& edit = {}) {
+  std::string config = std::string(CIVNAV_SOURCE_DIR) + "/config/" + scenario;
+  if (!edit.first.empty()) {
+    std::string text = ReadText(config);
+    const size_t at = text.find(edit.first);
+    EXPECT_NE(at, std::string::npos) << edit.first;
+    if (at != std::string::npos) text.replace(at, edit.first.size(), edit.second);
+    WriteText(d / "scenario.ini", text);
+    config = d / "scenario.ini";
+  }
   std::string out;
-  EXPECT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + std::string(CIVNAV_SOURCE_DIR) +
-                       "/config/" + scenario + " --out " + Url(d / "sim.lcmlog", "mode=w"),
+  EXPECT_EQ(RunCmd(std::string(SIM_EXE) + " --config " + config + " --out " +
+                       Url(d / "sim.lcmlog", "mode=w"),
                    &out),
             0)
       << out;
@@ -310,7 +321,7 @@ TEST_P(SimulatedLog, EveryBeaconMappedAndOnePosePerOdometryStep) {
       ts.toa.max_map_se2, ts.pf.matched, ts.pf.truth, ts.toa.matched, ts.toa.truth);
   EXPECT_EQ(ts.pf.matched, tag_truth.size());  // every epoch on the finished map
   EXPECT_GT(ts.toa.matched, tag_truth.size() * 9 / 10);
-  // The target, 0.5 m on the SLAM map (measured 0.14 m: docs/beacons.md).
+  // The target, 0.5 m on the SLAM map (measured 0.145 m: docs/beacons.md).
   EXPECT_LT(ts.pf.rms_map_se2, 0.3);
   EXPECT_LT(ts.pf.max_map_se2, 1.5);
   EXPECT_LT(ts.toa.rms_map_se2, 0.5);
@@ -327,9 +338,10 @@ INSTANTIATE_TEST_SUITE_P(BeaconSlamProgram, SimulatedLog,
                          });
 
 // A scenario's log and the same log with every GT_* event removed give byte-identical outputs.
-void CheckGroundTruthRemoval(const std::string& scenario) {
+void CheckGroundTruthRemoval(const std::string& scenario, size_t min_tag_rows,
+                             const std::pair<std::string, std::string>& edit = {}) {
   Dir d("bslam_gt");
-  const std::string log = Simulate(d, scenario);
+  const std::string log = Simulate(d, scenario, edit);
   {
     lcm::LogFile in(log, "r"), out(d / "nogt.lcmlog", "w");
     ASSERT_TRUE(in.good() && out.good());
@@ -354,15 +366,18 @@ void CheckGroundTruthRemoval(const std::string& scenario) {
   for (const char* f : {"beacons.csv", "path.tum", "beacons.mrpt", "tags.csv"}) {
     EXPECT_EQ(ReadText(d / (std::string("a/") + f)), ReadText(d / (std::string("b/") + f))) << f;
   }
+  const std::string tags = ReadText(d / "a/tags.csv");
+  EXPECT_GE(static_cast<size_t>(std::count(tags.begin(), tags.end(), '\n')), min_tag_rows + 1);
 }
 
 TEST(BeaconSlamProgram, GroundTruthChannelsRemovedGiveIdenticalOutputs) {
-  CheckGroundTruthRemoval("beacons_plaza_like.ini");
+  CheckGroundTruthRemoval("beacons_plaza_like.ini", 0);
 }
 
-// The same with the walkers' tags: the live tag poses (in the output log) and tags.csv too.
+// The same with the walkers' tags: the live tag poses (in the output log) and tags.csv too
+// (the scenario's first 120 s, to keep the test short).
 TEST(BeaconSlamProgram, GroundTruthChannelsRemovedGiveIdenticalTags) {
-  CheckGroundTruthRemoval("beacons_walkers.ini");
+  CheckGroundTruthRemoval("beacons_walkers.ini", 1000, {"duration_s = 600", "duration_s = 120"});
 }
 
 TEST(BeaconSlamProgram, SeedAndParticlesFromTheCommandLine) {

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "civnav/beacons/range_model.h"
+#include "civnav/beacons/slam.h"
 #include "civnav/beacons/trilateration.h"
 
 namespace civnav::beacons {
@@ -38,13 +39,11 @@ struct KnownBeacon {
   double sxx = 0.0, sxy = 0.0, syy = 0.0;
 };
 
-struct TagRange {
-  int32_t beacon_id = 0;
-  double range_m = 0.0;
-};
+/// One range of a tag's radio to a beacon: the same reading as the robot's.
+using TagRange = RangeReading;
 
 struct TagFilterSettings {
-  int particles = 500;
+  int particles = 200;
   uint64_t seed = 1;
   double resample_beta = 0.5;
   double walk_speed_m_s = 1.2;    ///< typical walking speed: sigma of the initial velocity
