@@ -65,6 +65,22 @@ bool Finite(const Segment& s) {
          s.line.covariance.allFinite() && s.start.allFinite() && s.end.allFinite();
 }
 
+// Per-profile working containers, kept between calls so that a profile allocates nothing once
+// they have grown (cleared, not freed; one set per thread).
+struct Buffers {
+  std::vector<Piece> runs, stack, pieces;
+  std::vector<int> cuts;
+  std::vector<std::pair<int, int>> run_segments, seg_range;
+  std::vector<Moments> prefix;
+  std::vector<Segment> segs;
+  std::vector<double> ca, cb;
+};
+
+Buffers& ThreadBuffers() {
+  static thread_local Buffers b;
+  return b;
+}
+
 }  // namespace
 
 const char* ToString(SkipReason r) {
@@ -112,6 +128,17 @@ bool ExtractorOptions::IsValid(std::string* error) const {
       << ", must be in (0, pi/2)";
   } else if (!finite_nonneg(min_arm_length_m)) {
     m << "ExtractorOptions::min_arm_length_m = " << min_arm_length_m << ", must be finite and >= 0";
+  } else if (!finite_nonneg(min_segment_length_m)) {
+    m << "ExtractorOptions::min_segment_length_m = " << min_segment_length_m
+      << ", must be finite and >= 0";
+  } else if (break_column_gap < 0) {
+    m << "ExtractorOptions::break_column_gap = " << break_column_gap << ", must be >= 0";
+  } else if (!finite_nonneg(occlusion_jump_sigma)) {
+    m << "ExtractorOptions::occlusion_jump_sigma = " << occlusion_jump_sigma
+      << ", must be finite and >= 0";
+  } else if (!(occlusion_min_incidence_rad >= 0 && occlusion_min_incidence_rad < M_PI / 2)) {
+    m << "ExtractorOptions::occlusion_min_incidence_rad = " << occlusion_min_incidence_rad
+      << ", must be in [0, pi/2)";
   } else if (!(std::isfinite(max_corner_gap_m) && max_corner_gap_m > 0)) {
     m << "ExtractorOptions::max_corner_gap_m = " << max_corner_gap_m << ", must be finite and > 0";
   } else {
@@ -212,7 +239,9 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   // / (na nb), so D_max's first term na sin(dphi) / sin(lambda - dphi) is
   // na |a x b| / (sin(lambda) a.b - cos(lambda) |a x b|), and a denominator <= 0 is
   // dphi >= lambda (no trigonometric calls, one division).
-  std::vector<Piece> runs;
+  Buffers& buffers = ThreadBuffers();
+  std::vector<Piece>& runs = buffers.runs;
+  runs.clear();
   int run_lo = 0;
   const double sin_lambda = std::sin(o.breakpoint_lambda_rad);
   const double cos_lambda = std::cos(o.breakpoint_lambda_rad);
@@ -236,6 +265,9 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
           geometric + ks * std::sqrt(sigma[k - 1] * sigma[k - 1] + sigma[k] * sigma[k]);
       jump = step2 > dmax * dmax;
     }
+    if (!jump && o.break_column_gap > 0 &&
+        profile[idx[k]].column - profile[idx[k - 1]].column > o.break_column_gap + 1)
+      jump = true;
     if (jump) {
       f.breakpoints.push_back({idx[k - 1], idx[k], na <= nb});
       runs.push_back({run_lo, k - 1});
@@ -256,15 +288,19 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   };
 
   // Per run: pieces (valid positions), segments; runs_segments[r] = [first, end) in f.segments.
-  std::vector<std::pair<int, int>> run_segments;
-  std::vector<std::pair<int, int>> seg_range;  // valid positions of each segment
+  std::vector<std::pair<int, int>>& run_segments = buffers.run_segments;
+  std::vector<std::pair<int, int>>& seg_range = buffers.seg_range;  // valid positions of segments
+  run_segments.clear();
+  seg_range.clear();
   std::vector<double>& weight = scratch_.weight;
   weight.resize(n);
-  std::vector<Moments> prefix;
+  std::vector<Moments>& prefix = buffers.prefix;
   for (const Piece& run : runs) {
     // 2. Iterative end-point fit; split points are shared while splitting.
-    std::vector<int> cuts{run.lo, run.hi};
-    std::vector<Piece> stack{{run.lo, run.hi}};
+    std::vector<int>& cuts = buffers.cuts;
+    std::vector<Piece>& stack = buffers.stack;
+    cuts.assign({run.lo, run.hi});
+    stack.assign({{run.lo, run.hi}});
     while (!stack.empty()) {
       const Piece pc = stack.back();
       stack.pop_back();
@@ -289,11 +325,18 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     }
     std::sort(cuts.begin(), cuts.end());
     // Final pieces without their inner split points; short ones dropped.
-    std::vector<Piece> pieces;
+    std::vector<Piece>& pieces = buffers.pieces;
+    pieces.clear();
     for (size_t c = 0; c + 1 < cuts.size(); ++c) {
       const int lo = c == 0 ? cuts[c] : cuts[c] + 1;
       const int hi = c + 2 == cuts.size() ? cuts[c + 1] : cuts[c + 1] - 1;
-      if (hi - lo + 1 >= o.min_segment_points) pieces.push_back({lo, hi});
+      const int count = hi - lo + 1;
+      // Fewer points than min_segment_points: kept (with 3 or more) when the chord is at least
+      // min_segment_length_m long (an arm seen at a slant: few beams, long in metres).
+      if (count >= o.min_segment_points ||
+          (o.min_segment_length_m > 0 && count >= 3 &&
+           (pos[hi] - pos[lo]).squaredNorm() >= o.min_segment_length_m * o.min_segment_length_m))
+        pieces.push_back({lo, hi});
     }
     // Trial fits in O(1) from running weighted moments: each point's weight is 1 / (n^T S n)
     // with n the normal of its IEPF piece's chord (a first-pass normal; 1 / trace S for a point
@@ -321,7 +364,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       return prefix[hi - run.lo + 1].Minus(prefix[lo - run.lo]).Line(ref);
     };
     // A degenerate piece (e.g. coincident points) has no line: dropped and counted.
-    std::vector<Segment> segs;
+    std::vector<Segment>& segs = buffers.segs;
+    segs.clear();
     for (size_t p = 0; p < pieces.size();) {
       Segment s = segment(trial(pieces[p].lo, pieces[p].hi), pieces[p].lo, pieces[p].hi);
       if (Finite(s)) {
@@ -352,6 +396,20 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       segs.erase(segs.begin() + best + 1);
       segs[best] = m;
     }
+    // A piece shorter than min_arm_length_m between two others (IEPF split twice near one
+    // corner) can make no corner and keeps its neighbours from making one: with
+    // drop_short_inner_pieces its points go to the boundary refinement of its neighbours.
+    if (o.drop_short_inner_pieces) {
+      for (size_t p = 1; p + 1 < segs.size();) {
+        if (segs[p].Length() < o.min_arm_length_m &&
+            pieces[p + 1].lo - pieces[p - 1].hi - 1 <= o.refine_window) {
+          segs.erase(segs.begin() + p);
+          pieces.erase(pieces.begin() + p);
+        } else {
+          ++p;
+        }
+      }
+    }
     // Boundary refinement: the split point of IEPF is the point farthest from a chord, not
     // necessarily the corner. Each boundary between adjacent pieces moves to the split k (within
     // refine_window points) that minimises the whitened squared distances of the points between
@@ -366,7 +424,9 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       // Whitened squared distances of the points lo..hi+1 to each line; the split k keeps
       // lo..k on a's line and k+1..hi+1 on b's.
       const int m = hi - lo + 2;
-      std::vector<double> ca(m), cb(m);
+      std::vector<double>&ca = buffers.ca, &cb = buffers.cb;
+      ca.resize(m);
+      cb.resize(m);
       for (int line = 0; line < 2; ++line) {
         const Line& l = segs[s + line].line;
         const Eigen::Vector2d nn = l.Normal();
@@ -420,19 +480,44 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   // 4. Corners, in column order: occlusion corners at run starts, intersections inside runs,
   // occlusion corners at run ends.
   const double sin_min = std::sin(o.min_corner_angle_rad);
-  // A one-line corner at the near side's end point k (k_in its neighbour in the run) on segment
+  // A one-line corner at the near side's end (point k, k_in its neighbour in the run) on segment
   // seg; `wild_first`: the hidden side is theta1 (the near side follows the jump). The true edge
-  // lies somewhere in the gap before the next ray: along the line, the variance gets the second
-  // moment gap^2/3 of a uniform offset in [0, gap], gap = the spacing |p_k - p_k_in|.
+  // lies on the line somewhere between ray k and the next column's ray (a uniform offset), and
+  // both sensors' noise is along their rays, so the ray directions are known: the corner is the
+  // line's intersection with the ray half a column past ray k (the angular step per column from
+  // rays k and k_in), its covariance the line's covariance propagated to that intersection plus
+  // g^2/12 along the line, g the line's length between ray k and the next column's ray.
   auto occlusion = [&](int k, int k_in, int seg, bool wild_first) {
     const Segment& s = f.segments[seg];
     Corner c;
     c.kind = Corner::kOcclusion;
-    c.position = pos[k];
+    const Eigen::Vector2d uk = (pos[k] - origin) / range[k];
+    const Eigen::Vector2d ui = (pos[k_in] - origin) / range[k_in];
+    const double cross = ui.x() * uk.y() - ui.y() * uk.x();
+    const double columns =
+        std::max(1, std::abs(profile[idx[k]].column - profile[idx[k_in]].column));
+    const double step = std::atan2(std::abs(cross), ui.dot(uk)) / columns;  // per column
+    const double sign = cross >= 0 ? 1.0 : -1.0;  // rays turn from k_in to k this way
+    // The line's intersection with the ray o + s u, its s and ds/d(alpha, rho).
+    const Eigen::Vector2d nrm = s.line.Normal(), t = s.line.Direction();
+    auto on_ray = [&](double turn, Eigen::Vector2d* p, Eigen::RowVector2d* ds) {
+      const double ct = std::cos(turn), st = std::sin(turn);
+      const Eigen::Vector2d u(ct * uk.x() - st * uk.y(), st * uk.x() + ct * uk.y());
+      const double nu = nrm.dot(u), num = s.line.rho_m - nrm.dot(origin);
+      const double sr = num / nu;
+      *p = origin + sr * u;
+      if (ds) *ds << (-t.dot(origin) * nu - num * t.dot(u)) / (nu * nu), 1.0 / nu;
+      return u;
+    };
+    Eigen::Vector2d p_edge, p_k;
+    Eigen::RowVector2d ds;
+    const Eigen::Vector2d u = on_ray(0.5 * sign * step, &c.position, &ds);
+    on_ray(0.0, &p_k, nullptr);
+    on_ray(sign * step, &p_edge, nullptr);
+    const double g = (p_edge - p_k).norm();
+    const Eigen::Matrix2d jc = u * ds * s.line.covariance * ds.transpose() * u.transpose();
+    c.covariance.topLeftCorner<2, 2>() = jc + g * g / 12.0 * t * t.transpose();
     const double theta = LeavingAngle(s.line, c.position, wild_first ? s.end : s.start);
-    const Eigen::Vector2d t = s.line.Direction();
-    const double gap2 = (pos[k] - pos[k_in]).squaredNorm();
-    c.covariance.topLeftCorner<2, 2>() = cov[k] + gap2 / 3.0 * t * t.transpose();
     const int a = wild_first ? 3 : 2;  // the visible angle's row
     c.covariance(a, a) = s.line.covariance(0, 0);
     (wild_first ? c.theta2_rad : c.theta1_rad) = theta;
@@ -440,11 +525,29 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     (wild_first ? c.segment2 : c.segment1) = seg;
     return c;
   };
+  // Is the jump from near point k (on segment seg) to far point k_far an occluding edge? The far
+  // side must be farther by occlusion_jump_sigma (range difference against its sigma), and the
+  // near side's line must meet the ray to k at occlusion_min_incidence or more.
+  const double sin_incidence = std::sin(o.occlusion_min_incidence_rad);
+  auto occluding = [&](int k, int k_far, int seg) {
+    const double dr = range[k_far] - range[k];
+    if (o.occlusion_jump_sigma > 0 &&
+        !(dr >
+          o.occlusion_jump_sigma * std::sqrt(sigma[k] * sigma[k] + sigma[k_far] * sigma[k_far])))
+      return false;
+    if (o.occlusion_min_incidence_rad > 0) {
+      // |sin| of the angle between the line and the ray o -> p_k: |t x (p_k - o)| / |p_k - o|.
+      const Eigen::Vector2d t = f.segments[seg].line.Direction(), ray = pos[k] - origin;
+      if (std::abs(t.x() * ray.y() - t.y() * ray.x()) < sin_incidence * range[k]) return false;
+    }
+    return true;
+  };
   for (size_t r = 0; r < runs.size(); ++r) {
     const auto [s0, s1] = run_segments[r];
     // The jump before this run, near side after it (this run's first point).
     if (o.occlusion_corners && r > 0 && !f.breakpoints[r - 1].near_before && s1 > s0 &&
-        seg_range[s0].first == runs[r].lo && f.segments[s0].Length() >= o.min_arm_length_m) {
+        seg_range[s0].first == runs[r].lo && f.segments[s0].Length() >= o.min_arm_length_m &&
+        occluding(runs[r].lo, runs[r].lo - 1, s0)) {
       f.corners.push_back(occlusion(runs[r].lo, runs[r].lo + 1, s0, true));
     }
     for (int s = s0; s + 1 < s1; ++s) {
@@ -477,7 +580,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     // The jump after this run, near side before it (this run's last point).
     if (o.occlusion_corners && r + 1 < runs.size() && f.breakpoints[r].near_before && s1 > s0 &&
         seg_range[s1 - 1].second == runs[r].hi &&
-        f.segments[s1 - 1].Length() >= o.min_arm_length_m) {
+        f.segments[s1 - 1].Length() >= o.min_arm_length_m &&
+        occluding(runs[r].hi, runs[r].hi + 1, s1 - 1)) {
       f.corners.push_back(occlusion(runs[r].hi, runs[r].hi - 1, s1 - 1, false));
     }
   }

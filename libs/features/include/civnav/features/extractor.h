@@ -43,9 +43,12 @@ namespace civnav::features {
 struct ExtractorOptions {
   double breakpoint_lambda_rad = 10.0 * M_PI / 180.0;  ///< (0, pi/2)
   double breakpoint_sigma_factor = 3.0;                ///< k_sigma, >= 0
-  double split_c = 5.0;              ///< c of tau(k) = max(c sigma(k), tau_floor); >= 0
-  double split_floor_m = 0.0;        ///< tau_floor, >= 0; c and the floor may not both be 0
-  int min_segment_points = 5;        ///< >= 2
+  double split_c = 5.0;        ///< c of tau(k) = max(c sigma(k), tau_floor); >= 0
+  double split_floor_m = 0.0;  ///< tau_floor, >= 0; c and the floor may not both be 0
+  int min_segment_points = 5;  ///< >= 2
+  /// A piece with fewer points (but at least 3) is kept when its chord is at least this long
+  /// (metres; an arm seen at a slant has few points); 0: off.
+  double min_segment_length_m = 0;
   double merge_probability = 0.999;  ///< in (0, 1), or 0: no merging
   int fit_iterations = 0;            ///< TLS reweightings before Gauss-Newton, in [0, 100]
   int refine_window = 10;            ///< boundary refinement: points each side, >= 0 (0: none)
@@ -53,6 +56,21 @@ struct ExtractorOptions {
   double min_arm_length_m = 0.05;                     ///< >= 0
   double max_corner_gap_m = 0.2;                      ///< > 0
   bool occlusion_corners = true;
+  /// Consecutive valid points more than this many columns apart (a run of columns without a
+  /// return between them) are a breakpoint whatever their positions: the surface between is not
+  /// seen. 0: off (only the geometric rule).
+  int break_column_gap = 0;
+  /// An occlusion corner needs its far side farther than the near side by more than this many
+  /// sigma of the range difference (sqrt(sigma_near^2 + sigma_far^2)); 0: any farther side.
+  double occlusion_jump_sigma = 0;
+  /// No occlusion corner whose visible line meets the ray to the corner at less than this
+  /// (radians; a wall seen at grazing incidence, cut into pieces by the breakpoint rule, is no
+  /// occluding edge); 0: off.
+  double occlusion_min_incidence_rad = 0;
+  /// Drop a piece shorter than min_arm_length_m between two pieces of its run (within
+  /// refine_window points of both) before the boundary refinement, which then shares its points
+  /// between the two.
+  bool drop_short_inner_pieces = false;
 
   bool IsValid(std::string* error) const;
 };
