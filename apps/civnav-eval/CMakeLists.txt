@@ -1,1 +1,1 @@
-civnav_add_program(civnav-eval SOURCES main.cpp corners.cpp DEPS civnav::runtime civnav::convert civnav::plot civnav::eval)
+civnav_add_program(civnav-eval SOURCES main.cpp corners.cpp beacons.cpp DEPS civnav::runtime civnav::convert civnav::plot civnav::eval)

@@ -9,6 +9,10 @@
 // CIVNAV_CORNERS (corner-extractor) are scored against them instead (corners.cpp);
 // --max-range M is the range cap of that matching (default 10 m).
 //
+// Beacons: when the truth log carries GT_BEACONS or GT_POSE (civnav-sim's beacons stream, the
+// importers), the run's CIVNAV_BEACON_MAP / CIVNAV_ROBOT_POSE / CIVNAV_TAG_POSES (beacon-slam) and
+// the files of --beacons, --path, --tags are scored against them (beacons.cpp).
+//
 // Displacement: Truth from GT_DISPLACEMENT / GT_CHAIN (civnav-sim), estimates
 // from CIVNAV_DISPLACEMENT (per-frame solves), CIVNAV_DISPLACEMENT_TRACK (EKF) and CIVNAV_CHAIN.
 // Both logs may be the same file. Estimates are matched to the truth by module and utime.
@@ -24,6 +28,7 @@
 #include <map>
 #include <sstream>
 
+#include "beacons.h"
 #include "civnav/convert/displacement.h"
 #include "civnav/core/csv.h"
 #include "civnav/core/time.h"
@@ -57,6 +62,7 @@ struct Channels {
   std::string truth_corners = "GT_CORNERS";
   std::string truth_corners_ambiguous = "GT_CORNERS_AMBIGUOUS";
   std::string corners = "CIVNAV_CORNERS";
+  civnav::evalapp::BeaconEvalOptions beacons;  // its channel names (truth_beacons, ...)
 };
 
 Channels LoadChannels(const std::string& path) {
@@ -72,6 +78,15 @@ Channels LoadChannels(const std::string& path) {
   c.corners = config.GetStringOr("channels", "corners", c.corners);
   c.truth_corners_ambiguous =
       config.GetStringOr("channels", "truth_corners_ambiguous", c.truth_corners_ambiguous);
+  auto& b = c.beacons;
+  for (auto [key, value] : {std::pair<const char*, std::string*>{"truth_beacons", &b.truth_beacons},
+                            {"truth_pose", &b.truth_pose},
+                            {"truth_tags", &b.truth_tags},
+                            {"beacon_map", &b.beacon_map},
+                            {"robot_pose", &b.robot_pose},
+                            {"tag_poses", &b.tag_poses}}) {
+    *value = config.GetStringOr("channels", key, *value);
+  }
   config.CheckAllUsed();
   return c;
 }
@@ -241,6 +256,9 @@ void PlotErrors(const ErrorStats& a, const ErrorStats* b, const std::string& tit
 
 int Run(const std::string& truth_path, const std::string& run_path, const std::string& out,
         const Channels& ch, double max_range_m, std::string* summary_line) {
+  if (civnav::evalapp::HasBeaconTruth(truth_path, ch.beacons)) {
+    return civnav::evalapp::RunBeacons(truth_path, run_path, out, ch.beacons, summary_line);
+  }
   if (civnav::evalapp::LogHasChannel(truth_path, ch.truth_corners)) {
     civnav::evalapp::CornerEvalOptions o;
     o.truth_channel = ch.truth_corners;
@@ -368,6 +386,7 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
 
 int main(int argc, char** argv) {
   std::string truth, run, results, channels, max_range = "10";
+  std::string beacons_csv, path_tum, tags_csv, tolerance = "0.1";
   const std::string usage =
       "Usage: civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR [--channels FILE]\n"
       "                   [--max-range M]\n"
@@ -380,7 +399,16 @@ int main(int argc, char** argv) {
       "GT_CORNERS,\n"
       "CIVNAV_CORNERS), the corner lists are matched one-to-one within max(5 cm, 2 sigma) and\n"
       "within the range cap M (metres, default 10); report.md, corners_bands.csv (< 1 m, 1-3 m,\n"
-      "> 3 m), corners_f1_range.csv/.png and corner_matches.csv.\n";
+      "> 3 m), corners_f1_range.csv/.png and corner_matches.csv.\n"
+      "Beacons: when SIM.lcmlog holds GT_BEACONS or GT_POSE (keys truth_beacons, truth_pose,\n"
+      "truth_tags, beacon_map, robot_pose, tag_poses; defaults GT_BEACONS, GT_POSE, GT_TAG_POSES,\n"
+      "CIVNAV_BEACON_MAP, CIVNAV_ROBOT_POSE, CIVNAV_TAG_POSES), the last beacon map, the robot\n"
+      "poses and the tags of RUN.lcmlog are scored, and the files given by\n"
+      "  --beacons beacons.csv  --path path.tum  --tags tags.csv  (beacon-slam --results files)\n"
+      "in the truth frame and after a rigid SE(2) fit; truth and estimate are matched by utime\n"
+      "within --time-tolerance S seconds (default 0.1). report.md, beacon_summary.csv,\n"
+      "beacon_errors.csv, path_summary.csv, path_errors.csv, tag_summary.csv, beacons_map.png,\n"
+      "path_error.png.\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -391,12 +419,17 @@ int main(int argc, char** argv) {
       std::cout << "civnav-eval " << civnav::runtime::Version() << "\n";
       return 0;
     }
+    std::string* beacon_option = a == "--beacons"          ? &beacons_csv
+                                 : a == "--path"           ? &path_tum
+                                 : a == "--tags"           ? &tags_csv
+                                 : a == "--time-tolerance" ? &tolerance
+                                                           : nullptr;
     std::string* dst = a == "--truth"       ? &truth
                        : a == "--run"       ? &run
                        : a == "--results"   ? &results
                        : a == "--channels"  ? &channels
                        : a == "--max-range" ? &max_range
-                                            : nullptr;
+                                            : beacon_option;
     if (dst == nullptr || i + 1 >= argc) {
       std::cerr << "civnav-eval: bad option '" << a << "'\n" << usage;
       return 2;
@@ -415,9 +448,17 @@ int main(int argc, char** argv) {
               << "'\n";
     return 2;
   }
+  const double tolerance_s = std::strtod(tolerance.c_str(), &end);
+  if (end == tolerance.c_str() || *end != '\0' || !(tolerance_s >= 0) ||
+      !std::isfinite(tolerance_s)) {
+    std::cerr << "civnav-eval: --time-tolerance must be a number of seconds >= 0, not '"
+              << tolerance << "'\n";
+    return 2;
+  }
   // Start-up errors (exit status 2, as for every civnav program): an unreadable log, a results
   // folder that cannot be created. A failure while scoring is 1.
-  for (const std::string& log : {truth, run}) {
+  for (const std::string& log : {truth, run, beacons_csv, path_tum, tags_csv}) {
+    if (log.empty()) continue;
     if (!std::ifstream(log)) {
       std::cerr << "civnav-eval: cannot open '" << log << "': " << std::strerror(errno) << "\n";
       return 2;
@@ -440,7 +481,12 @@ int main(int argc, char** argv) {
   std::string summary, error;
   int status = 0;
   try {
-    status = Run(truth, run, results, LoadChannels(channels), max_range_m, &summary);
+    Channels ch = LoadChannels(channels);
+    ch.beacons.beacons_csv = beacons_csv;
+    ch.beacons.path_tum = path_tum;
+    ch.beacons.tags_csv = tags_csv;
+    ch.beacons.tolerance_s = tolerance_s;
+    status = Run(truth, run, results, ch, max_range_m, &summary);
   } catch (const civnav::ConfigError& e) {
     error = std::string("configuration error: ") + e.what();
     status = 2;
