@@ -9,7 +9,8 @@
 // every message at its own utime, in time order. Keys (all optional but [scenario] stream):
 //   [scenario] stream = beacons, seed, duration_s, start_utime
 //   [beacons]  count, first_id, z_m, area_x_m, area_y_m
-//   [robot]    speed_m_s, lane_spacing_m, margin_m, odometry_rate_hz
+//   [robot]    speed_m_s, lane_spacing_m, margin_m, odometry_rate_hz, turn_rate_rad_s (corners
+//              on an arc of radius speed / turn rate, half turns on the spot; default 0.5 rad/s)
 //   [odometry] heading_bias_rad_per_s, heading_bias_walk_rad_per_s_sqrt_s,
 //              heading_noise_rad_per_sqrt_m, scale_noise  (civnav/sim/odometry_degrade.h)
 //   [ranges]   rate_hz, one_beacon_per_epoch, max_range_m, sigma_m, scale, bias_m,
@@ -53,6 +54,8 @@ class BeaconSimNode : public runtime::Node {
     s.margin_m = c.GetDoubleOr("robot", "margin_m", s.margin_m, Bounds::NonNegative());
     s.odometry_rate_hz =
         c.GetDoubleOr("robot", "odometry_rate_hz", s.odometry_rate_hz, Bounds::Open(0, 1e4));
+    s.turn_rate_rad_s =
+        c.GetDoubleOr("robot", "turn_rate_rad_s", s.turn_rate_rad_s, Bounds::Open(0, 100));
     auto& o = s.odometry;
     o.seed = s.seed + 1;
     o.heading_bias_rad_per_s = c.GetDoubleOr("odometry", "heading_bias_rad_per_s",

@@ -213,16 +213,9 @@ size_t CountBeaconsInMrptFile(const std::string& path) {
 
 const std::string kShipped = std::string(CIVNAV_SOURCE_DIR) + "/config/beacon_slam.ini";
 
-// The shipped config with the simulator's instantaneous 90-degree turns (one 0.2 s odometry step)
-// allowed: [motion] max_step_rad = 3.2 instead of 1.5.
-std::string SimConfig(const Dir& d) {
-  std::string text = ReadText(kShipped);
-  const size_t at = text.find("max_step_rad = 1.5");
-  EXPECT_NE(at, std::string::npos);
-  text.replace(at, 18, "max_step_rad = 3.2");
-  WriteText(d / "sim.ini", text);
-  return d / "sim.ini";
-}
+// The simulator turns at a finite rate ([robot] turn_rate_rad_s), so the shipped config serves
+// its logs as it serves real ones.
+std::string SimConfig(const Dir&) { return kShipped; }
 
 std::string Simulate(const Dir& d, const std::string& scenario) {
   std::string out;

@@ -1,5 +1,6 @@
 #include "civnav/sim/beacons_sim.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -126,6 +127,55 @@ TEST(SimulateBeacons, OneBeaconPerEpochAndMaxRange) {
     ASSERT_EQ(m.ranges.size(), 1u);
     EXPECT_LE(m.ranges[0].range_m, 15.0 + 1e-9);
   }
+}
+
+// The robot turns at its stated rate: corners on an arc of radius speed / rate, half turns on the
+// spot at the path's ends; no step turns more than rate * dt, none moves farther than speed * dt,
+// and the heading follows the direction of motion wherever the robot moves.
+TEST(SimulateBeacons, TurnsAtTheStatedRate) {
+  for (const double rate : {0.5, 0.2}) {
+    BeaconScenario s = Clean();
+    s.area_x_m = 20;
+    s.area_y_m = 15;
+    s.duration_s = 400;  // forth and back over the whole path (about 115 m) and again
+    s.turn_rate_rad_s = rate;
+    const BeaconSimulation sim = SimulateBeacons(s);
+    const double dt = 1.0 / s.odometry_rate_hz;
+    SimPose prev = sim.start;
+    double turned = 0, max_turn = 0, max_step = 0, max_y = 0;
+    int on_the_spot = 0;
+    for (const auto& o : sim.odometry) {
+      const double dth = std::fabs(o.increment.dtheta_rad);
+      const double step = std::hypot(o.truth.x_m - prev.x_m, o.truth.y_m - prev.y_m);
+      max_turn = std::max(max_turn, dth);
+      max_step = std::max(max_step, step);
+      turned += dth;
+      on_the_spot += dth > 1e-9 && step < 1e-9;
+      max_y = std::max(max_y, o.truth.y_m);
+      if (step > 1e-6) {
+        // The chord of an arc points at the mean of the two headings; a step that also turns on
+        // the spot, or partly drives straight, lies within half the step's turn of it.
+        const double chord = std::atan2(o.truth.y_m - prev.y_m, o.truth.x_m - prev.x_m);
+        const double mid = prev.theta_rad + 0.5 * o.increment.dtheta_rad;
+        EXPECT_LE(std::fabs(std::remainder(chord - mid, 2 * M_PI)), 0.5 * dth + 1e-9)
+            << rate << " " << o.utime;
+      }
+      EXPECT_GE(o.truth.x_m, s.margin_m - 1e-9);
+      EXPECT_LE(o.truth.x_m, s.area_x_m - s.margin_m + 1e-9);
+      prev = o.truth;
+    }
+    EXPECT_LE(max_turn, rate * dt + 1e-9) << rate;
+    EXPECT_GT(max_turn, 0.99 * rate * dt) << rate;  // it does turn at that rate
+    EXPECT_LE(max_step, s.speed_m_s * dt + 1e-9) << rate;
+    EXPECT_NEAR(max_y, 12, 1e-9) << rate;  // reached the last lane (y = 2, 7, 12)
+    EXPECT_GT(on_the_spot, 0) << rate;     // the half turns at the ends
+    EXPECT_GT(turned, 4 * M_PI) << rate;
+  }
+  BeaconScenario bad;
+  bad.turn_rate_rad_s = 0;
+  std::string error;
+  EXPECT_FALSE(bad.IsValid(&error));
+  EXPECT_NE(error.find("turn_rate_rad_s"), std::string::npos);
 }
 
 TEST(SimulateBeacons, InvalidScenarioThrows) {

@@ -13,45 +13,108 @@ struct Point {
   double x, y;
 };
 
-// A path of straight segments driven back and forth at constant speed.
-class Polyline {
+double Wrap(double a) { return std::remainder(a, 2 * M_PI); }
+
+// The robot's motion over time: straight legs at constant speed, corners on an arc at the turn
+// rate (radius speed / turn rate), or turned on the spot at that rate where the arc does not fit
+// between the neighbouring corners, and a turn on the spot at each end of the path before it is
+// driven back. Repeats forth and back.
+class Trajectory {
  public:
-  explicit Polyline(std::vector<Point> p) : p_(std::move(p)) {
-    cum_.push_back(0);
-    for (size_t i = 1; i < p_.size(); ++i) {
-      cum_.push_back(cum_.back() + std::hypot(p_[i].x - p_[i - 1].x, p_[i].y - p_[i - 1].y));
-    }
+  Trajectory(const std::vector<Point>& p, double speed, double turn_rate)
+      : v_(speed), w_(turn_rate) {
+    std::vector<Point> back(p.rbegin(), p.rend());
+    Add(p);
+    Add(back);
+    period_ = t_.back();
   }
-  double length() const { return cum_.back(); }
-  // Position and heading at arc length s (back and forth: s folds into [0, length]).
-  SimPose At(double s) const {
-    const double len = length();
-    bool backwards = false;
-    if (len > 0) {
-      s = std::fmod(s, 2 * len);
-      if (s > len) {
-        s = 2 * len - s;
-        backwards = true;
+
+  SimPose At(double t) const {
+    if (period_ > 0) t = std::fmod(t, period_);
+    size_t i = static_cast<size_t>(std::upper_bound(t_.begin(), t_.end(), t) - t_.begin());
+    i = std::min(std::max<size_t>(i, 1), prims_.size()) - 1;
+    const Prim& m = prims_[i];
+    const double u = std::min(t - t_[i], m.duration);
+    SimPose out;
+    if (m.kind == Prim::kLine) {
+      out.x_m = m.x + v_ * u * std::cos(m.heading);
+      out.y_m = m.y + v_ * u * std::sin(m.heading);
+      out.theta_rad = m.heading;
+    } else {
+      const double sign = m.turn >= 0 ? 1.0 : -1.0;
+      const double h = m.heading + sign * w_ * u;
+      out.theta_rad = Wrap(h);
+      if (m.kind == Prim::kSpot) {
+        out.x_m = m.x;
+        out.y_m = m.y;
+      } else {  // arc of radius r = v / w about the centre left (or right) of the start
+        const double r = v_ / w_;
+        const double cx = m.x - sign * r * std::sin(m.heading);
+        const double cy = m.y + sign * r * std::cos(m.heading);
+        out.x_m = cx + sign * r * std::sin(h);
+        out.y_m = cy - sign * r * std::cos(h);
       }
     }
-    size_t i = 1;
-    while (i + 1 < p_.size() && cum_[i] < s) ++i;
-    const double seg = cum_[i] - cum_[i - 1];
-    const double f = seg > 0 ? (s - cum_[i - 1]) / seg : 0;
-    SimPose out;
-    out.x_m = p_[i - 1].x + f * (p_[i].x - p_[i - 1].x);
-    out.y_m = p_[i - 1].y + f * (p_[i].y - p_[i - 1].y);
-    out.theta_rad = std::atan2(p_[i].y - p_[i - 1].y, p_[i].x - p_[i - 1].x);
-    if (backwards) out.theta_rad = std::remainder(out.theta_rad + M_PI, 2 * M_PI);
     return out;
   }
 
  private:
-  std::vector<Point> p_;
-  std::vector<double> cum_;
+  struct Prim {
+    enum Kind { kLine, kArc, kSpot } kind;
+    double x, y, heading;  // at the start
+    double turn;           // signed heading change (arc, spot)
+    double duration;
+  };
+
+  void Push(Prim m) {
+    if (m.duration <= 0) return;
+    if (t_.empty()) t_.push_back(0);
+    prims_.push_back(m);
+    t_.push_back(t_.back() + m.duration);
+  }
+
+  void Turn(Prim::Kind kind, double x, double y, double heading, double turn) {
+    const double duration = std::fabs(turn) / w_;
+    Push({kind, x, y, heading, turn, duration});
+  }
+
+  // One pass along p, ending with a half turn on the spot at its last point.
+  void Add(const std::vector<Point>& p) {
+    const size_t n = p.size();
+    std::vector<double> len(n, 0), head(n, 0), cut(n, 0);  // per segment i -> i+1
+    for (size_t i = 0; i + 1 < n; ++i) {
+      len[i] = std::hypot(p[i + 1].x - p[i].x, p[i + 1].y - p[i].y);
+      head[i] = std::atan2(p[i + 1].y - p[i].y, p[i + 1].x - p[i].x);
+    }
+    // A corner at vertex i (0 < i < n-1) is an arc when its tangent length fits into half of
+    // each neighbouring segment; cut[i] is that tangent length (0: turned on the spot).
+    const double r = v_ / w_;
+    for (size_t i = 1; i + 1 < n; ++i) {
+      const double a = std::fabs(Wrap(head[i] - head[i - 1]));
+      const double d = r * std::tan(0.5 * a);
+      if (a > 1e-12 && a < M_PI - 1e-6 && d <= 0.5 * std::min(len[i - 1], len[i])) cut[i] = d;
+    }
+    for (size_t i = 0; i + 1 < n; ++i) {
+      const double from = cut[i], to = cut[i + 1];
+      const double x = p[i].x + from * std::cos(head[i]), y = p[i].y + from * std::sin(head[i]);
+      Push({Prim::kLine, x, y, head[i], 0, (len[i] - from - to) / v_});
+      if (i + 2 < n) {
+        const double turn = Wrap(head[i + 1] - head[i]);
+        const double ex = p[i + 1].x - to * std::cos(head[i]);
+        const double ey = p[i + 1].y - to * std::sin(head[i]);
+        Turn(to > 0 ? Prim::kArc : Prim::kSpot, ex, ey, head[i], turn);
+      }
+    }
+    Turn(Prim::kSpot, p[n - 1].x, p[n - 1].y, head[n - 2], M_PI);
+  }
+
+  double v_, w_;
+  std::vector<Prim> prims_;
+  std::vector<double> t_;  // start time of each primitive, and the end
+  double period_ = 0;
 };
 
-Polyline LawnMower(const BeaconScenario& s) {
+std::vector<Point> LawnMower(const BeaconScenario& s) {
   std::vector<Point> p;
   const double x0 = s.margin_m, x1 = s.area_x_m - s.margin_m;
   bool right = true;
@@ -60,10 +123,8 @@ Polyline LawnMower(const BeaconScenario& s) {
     p.push_back({right ? x1 : x0, y});
     right = !right;
   }
-  return Polyline(p);
+  return p;
 }
-
-double Wrap(double a) { return std::remainder(a, 2 * M_PI); }
 
 int64_t Utime(const BeaconScenario& s, double t) {
   return s.start_utime + static_cast<int64_t>(std::llround(t * 1e6));
@@ -82,6 +143,9 @@ bool BeaconScenario::IsValid(std::string* error) const {
   }
   if (beacon_count < 1 || beacon_count > 1000000) return fail("beacon_count must be in [1, 1e6]");
   if (!(speed_m_s > 0) || !(lane_spacing_m > 0)) return fail("speed_m_s and lane_spacing_m > 0");
+  if (!(turn_rate_rad_s > 0) || !std::isfinite(turn_rate_rad_s)) {
+    return fail("turn_rate_rad_s must be > 0 (finite)");
+  }
   if (!(odometry_rate_hz > 0) || !(range_rate_hz > 0) || !(tag_rate_hz > 0)) {
     return fail("odometry_rate_hz, range_rate_hz and tag_rate_hz must be > 0");
   }
@@ -149,7 +213,7 @@ BeaconSimulation SimulateBeacons(const BeaconScenario& s) {
   };
 
   // The robot.
-  const Polyline path = LawnMower(s);
+  const Trajectory path(LawnMower(s), s.speed_m_s, s.turn_rate_rad_s);
   OdometryDegrader degrader(s.odometry);
   const double odo_dt = 1.0 / s.odometry_rate_hz;
   const double range_dt = 1.0 / s.range_rate_hz;
@@ -160,7 +224,7 @@ BeaconSimulation SimulateBeacons(const BeaconScenario& s) {
   const auto steps = static_cast<int64_t>(std::floor(s.duration_s / odo_dt));
   for (int64_t k = 1; k <= steps; ++k) {
     const double t = static_cast<double>(k) * odo_dt;
-    SimPose p = path.At(s.speed_m_s * t);
+    SimPose p = path.At(t);
     p.utime = Utime(s, t);
     const double c = std::cos(prev.theta_rad), sn = std::sin(prev.theta_rad);
     const double dx = p.x_m - prev.x_m, dy = p.y_m - prev.y_m;
@@ -169,7 +233,7 @@ BeaconSimulation SimulateBeacons(const BeaconScenario& s) {
     out.odometry.push_back({p.utime, degrader.Degrade(exact, odo_dt), p});
     prev = p;
     while (next_range <= t + 1e-9) {
-      const SimPose r = path.At(s.speed_m_s * next_range);
+      const SimPose r = path.At(next_range);
       range_epoch(Utime(s, next_range), -1, r.x_m, r.y_m);
       next_range += range_dt;
     }

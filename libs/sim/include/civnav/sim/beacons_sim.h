@@ -30,8 +30,11 @@ struct BeaconScenario {
   int32_t first_beacon_id = 0;
   double beacon_z_m = 0;
   /// Robot: lawn-mower lanes along x, lane_spacing_m apart, inset by margin_m, driven back and
-  /// forth at speed_m_s; odometry at odometry_rate_hz.
+  /// forth at speed_m_s; odometry at odometry_rate_hz. It turns at turn_rate_rad_s: a corner on
+  /// an arc of radius speed_m_s / turn_rate_rad_s (on the spot where that arc does not fit into
+  /// half of each neighbouring leg), and a half turn on the spot at each end of the path.
   double speed_m_s = 1.0;
+  double turn_rate_rad_s = 0.5;
   double lane_spacing_m = 5;
   double margin_m = 2;
   double odometry_rate_hz = 5;
