@@ -473,7 +473,7 @@ int RunBeacons(const std::string& truth_path, const std::string& run_path, const
       const eval::ErrorSummary a = eval::Summarize(all), b = eval::Summarize(all_fit);
       md << "| " << name << " | all | | " << a.n << " | | " << Num(a.rms) << " | "
          << (map_fit ? Num(b.rms) : "-") << " | " << Num(a.max) << " | |\n";
-      tag_summary += "; tags (" + name + ") RMSE " + Num(a.rms, 3) + " m";
+      tag_summary += " tags (" + name + ") RMSE " + Num(a.rms, 3) + " m;";
     }
     md << "\n";
   }

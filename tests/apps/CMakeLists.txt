@@ -49,3 +49,8 @@ civnav_add_program_test(beacon_slam_programs_test SOURCES beacon_slam_test.cpp
 
 # civnav-sim rooms -> corner-extractor -> civnav-eval (corners) through file:// logs.
 civnav_add_program_test(rooms_programs_test SOURCES rooms_programs_test.cpp DEPS civnav::core)
+
+# civnav-eval's beacon scoring: civnav-sim beacons -> beacon-slam -> civnav-eval with bounds, and
+# hand-written truth and result files with known errors.
+civnav_add_program_test(beacon_eval_programs_test SOURCES beacon_eval_test.cpp
+  DEPS civnav::core civnav::lcmtypes)
