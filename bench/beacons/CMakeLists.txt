@@ -3,8 +3,9 @@ add_executable(civnav_beacons_bench beacons_bench.cpp)
     target_link_libraries(civnav_beacons_bench PRIVATE civnav::beacons benchmark::benchmark)
         add_executable(civnav_beacons_memory beacons_memory.cpp)
             target_link_libraries(civnav_beacons_memory PRIVATE civnav::beacons)
-# A first run on CMU Plaza 1 with a minimal reader of its text files (docs/beacons.md).
+# The filter on CMU Plaza 1 without the program: libs/datasets' Plaza reader, libs/eval's scoring
+# (docs/beacons.md). The program's figures: plaza_runs.sh.
 add_executable(civnav_plaza_first_run plaza_first_run.cpp)
-target_link_libraries(civnav_plaza_first_run PRIVATE civnav::beacons)
+target_link_libraries(civnav_plaza_first_run PRIVATE civnav::beacons civnav::datasets civnav::eval)
 add_executable(civnav_beacons_plot plot_cost.cpp)
 target_link_libraries(civnav_beacons_plot PRIVATE civnav::plot)
