@@ -61,8 +61,9 @@ col() {
     NR == 1 { for (i = 1; i <= NF; i++) h[$i] = i; next }
     $h[k1] == v1 && (k2 == "" || $h[k2] == v2) { print $h[c]; exit }' "$1"
 }
-printf "%-5s %-9s %-17s %-17s %-7s %-9s %-9s %-8s %-10s %-14s %s\n" seed beacons "RMS/max truth" \
-  "RMS/max SE(2)" scale ATE_truth ATE_SE2 coverage missing "NEES map/path" filter_cpu_s
+printf "%-5s %-8s %-15s %-15s %-7s %-8s %-9s %-8s %-9s %-8s %-22s %s\n" seed beacons "RMS/max truth" \
+  "RMS/max SE(2)" scale RMS_sim ATE_truth ATE_SE2 coverage missing "NEES map, path (truth)" \
+  filter_cpu_s
 rows="$work/rows.txt"
 : > "$rows"
 for s in $seeds; do
@@ -76,17 +77,18 @@ for s in $seeds; do
   bt_rms=$(col "$b" estimate beacons.csv frame truth rms_m); bt_max=$(col "$b" estimate beacons.csv frame truth max_m)
   bs_rms=$(col "$b" estimate beacons.csv frame 'SE(2)' rms_m); bs_max=$(col "$b" estimate beacons.csv frame 'SE(2)' max_m)
   scale=$(col "$b" estimate beacons.csv frame similarity scale)
+  sim_rms=$(col "$b" estimate beacons.csv frame similarity rms_m)
   n=$(col "$b" estimate beacons.csv frame truth beacons); nt=$(col "$b" estimate beacons.csv frame truth truth_beacons)
   nees_b=$(col "$b" estimate beacons.csv frame truth mean_nees)
   ate=$(col "$p" estimate path.tum "" "" ate_m); ate2=$(col "$p" estimate path.tum "" "" ate_se2_m)
   cov=$(col "$p" estimate path.tum "" "" coverage)
   nees_p=$(col "$p" estimate CIVNAV_ROBOT_POSE "" "" mean_nees)
   cpu=$(field filter_cpu_s "$res.txt")
-  echo "$s $bt_rms $bt_max $bs_rms $bs_max $scale $ate $ate2 $cov $((nt - n)) $nees_b $nees_p $cpu" >> "$rows"
-  LC_ALL=C printf "%-5s %-9s %-17s %-17s %-7.4f %-9.3f %-9.3f %-8s %-10s %-14s %s\n" "$s" "$n/$nt" \
+  echo "$s $bt_rms $bt_max $bs_rms $bs_max $scale $ate $ate2 $cov $((nt - n)) $nees_b $nees_p $cpu $sim_rms" >> "$rows"
+  LC_ALL=C printf "%-5s %-8s %-15s %-15s %-7.4f %-8.3f %-9.3f %-8.3f %-9s %-8s %-22s %s\n" "$s" "$n/$nt" \
     "$(printf '%.3f / %.3f' "$bt_rms" "$bt_max")" "$(printf '%.3f / %.3f' "$bs_rms" "$bs_max")" \
-    "$scale" "$ate" "$ate2" "$(printf '%.1f%%' "$(echo "$cov * 100" | bc -l)")" "$((nt - n))" \
-    "$(printf '%.3g / %.3g' "$nees_b" "$nees_p")" "$cpu"
+    "$scale" "$sim_rms" "$ate" "$ate2" "$(printf '%.1f%%' "$(echo "$cov * 100" | bc -l)")" "$((nt - n))" \
+    "$(printf '%.3g, %.3g' "$nees_b" "$nees_p")" "$cpu"
 done
 # Medians and worst (largest) per column.
 LC_ALL=C awk '
@@ -97,6 +99,6 @@ LC_ALL=C awk '
       for (r = 1; r <= n; r++) for (q = r + 1; q <= n; q++) if (a[q] < a[r]) { t = a[r]; a[r] = a[q]; a[q] = t }
       med[i] = (n % 2) ? a[(n + 1) / 2] : 0.5 * (a[n / 2] + a[n / 2 + 1]); worst[i] = a[n]; best[i] = a[1]
     }
-    printf "median: beacons RMS/max truth %.3f / %.3f, after SE(2) %.3f / %.3f m, scale %.4f; ATE truth %.3f, after SE(2) %.3f m; coverage %.1f%%; missing %d; NEES map %.3g, path %.3g; filter_cpu_s %.3f\n", med[2], med[3], med[4], med[5], med[6], med[7], med[8], 100 * med[9], med[10], med[11], med[12], med[13]
+    printf "median: beacons RMS/max truth %.3f / %.3f, after SE(2) %.3f / %.3f m, scale %.4f (RMS after it %.3f m); ATE truth %.3f, after SE(2) %.3f m; coverage %.1f%%; missing %d; NEES map %.3g, path %.3g; filter_cpu_s %.3f\n", med[2], med[3], med[4], med[5], med[6], med[14], med[7], med[8], 100 * med[9], med[10], med[11], med[12], med[13]
     printf "worst:  beacons RMS/max truth %.3f / %.3f, after SE(2) %.3f / %.3f m; ATE truth %.3f, after SE(2) %.3f m; coverage %.1f%%; missing %d; filter_cpu_s %.3f\n", worst[2], worst[3], worst[4], worst[5], worst[7], worst[8], 100 * best[9], worst[10], worst[13]
   }' "$rows"
