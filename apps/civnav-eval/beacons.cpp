@@ -127,6 +127,33 @@ std::string Nees(const eval::NeesSummary& n) {
 
 double Deg(double rad) { return rad * 180.0 / M_PI; }
 
+// beacon_errors.csv and path_errors.csv: one row per matched pair, keyed by id or utime.
+std::vector<std::string> MatchedHeader(const std::string& key) {
+  return {"estimate",    key,   "truth_x", "truth_y", "x",    "y",       "error_m",
+          "error_se2_m", "sxx", "sxy",     "syy",     "nees", "nees_se2"};
+}
+
+void WriteMatched(const std::string& name, const std::vector<eval::Matched>& matched, bool by_id,
+                  CsvWriter* csv) {
+  for (const eval::Matched& x : matched) {
+    csv->Begin()
+        .Str(name)
+        .Int(by_id ? x.truth.id : x.truth.utime)
+        .Real(x.truth.x)
+        .Real(x.truth.y)
+        .Real(x.estimate.x)
+        .Real(x.estimate.y)
+        .Real(x.error_m)
+        .Real(x.error_fit_m)
+        .Real(x.estimate.sxx)
+        .Real(x.estimate.sxy)
+        .Real(x.estimate.syy)
+        .Real(x.nees)
+        .Real(x.nees_fit)
+        .End();
+  }
+}
+
 struct NamedMap {
   std::string name;
   eval::MapScore score;
@@ -292,9 +319,7 @@ int RunBeacons(const std::string& truth_path, const std::string& run_path, const
         (dir / "beacon_summary.csv").string(),
         {"estimate", "frame", "beacons", "truth_beacons", "missing", "rms_m", "median_m", "max_m",
          "mean_nees", "nees_lo", "nees_hi", "rotation_deg", "tx_m", "ty_m", "scale"});
-    CsvWriter per((dir / "beacon_errors.csv").string(),
-                  {"estimate", "id", "truth_x", "truth_y", "x", "y", "error_m", "error_se2_m",
-                   "sxx", "sxy", "syy", "nees", "nees_se2"});
+    CsvWriter per((dir / "beacon_errors.csv").string(), MatchedHeader("id"));
     for (const NamedMap& m : maps) {
       const eval::MapScore& s = m.score;
       for (int f = 0; f < 3; ++f) {
@@ -325,23 +350,7 @@ int RunBeacons(const std::string& truth_path, const std::string& run_path, const
             .Real(fit.scale)
             .End();
       }
-      for (const eval::Matched& x : s.matched) {
-        per.Begin()
-            .Str(m.name)
-            .Int(x.truth.id)
-            .Real(x.truth.x)
-            .Real(x.truth.y)
-            .Real(x.estimate.x)
-            .Real(x.estimate.y)
-            .Real(x.error_m)
-            .Real(x.error_fit_m)
-            .Real(x.estimate.sxx)
-            .Real(x.estimate.sxy)
-            .Real(x.estimate.syy)
-            .Real(x.nees)
-            .Real(x.nees_fit)
-            .End();
-      }
+      WriteMatched(m.name, s.matched, true, &per);
     }
     md << "\nFits (estimate -> truth):\n\n";
     for (const NamedMap& m : maps) {
@@ -375,8 +384,7 @@ int RunBeacons(const std::string& truth_path, const std::string& run_path, const
                       {"estimate", "poses", "truth_poses", "matched", "coverage", "ate_m",
                        "ate_se2_m", "median_se2_m", "max_se2_m", "mean_nees", "mean_nees_se2",
                        "nees_lo", "nees_hi", "rotation_deg", "tx_m", "ty_m"});
-    CsvWriter per((dir / "path_errors.csv").string(), {"estimate", "utime", "truth_x", "truth_y",
-                                                       "x", "y", "error_m", "error_se2_m", "nees"});
+    CsvWriter per((dir / "path_errors.csv").string(), MatchedHeader("utime"));
     for (const NamedPath& p : paths) {
       const eval::PathScore& s = p.score;
       md << "| " << p.name << " | " << s.estimate_count << " | " << s.matched.size() << "/"
@@ -401,19 +409,7 @@ int RunBeacons(const std::string& truth_path, const std::string& run_path, const
           .Real(s.rigid.tx)
           .Real(s.rigid.ty)
           .End();
-      for (const eval::Matched& x : s.matched) {
-        per.Begin()
-            .Str(p.name)
-            .Int(x.truth.utime)
-            .Real(x.truth.x)
-            .Real(x.truth.y)
-            .Real(x.estimate.x)
-            .Real(x.estimate.y)
-            .Real(x.error_m)
-            .Real(x.error_fit_m)
-            .Real(x.nees)
-            .End();
-      }
+      WriteMatched(p.name, s.matched, false, &per);
     }
     std::vector<eval::PathErrorCurve> curves;
     for (const NamedPath& p : paths) curves.push_back({p.name, p.score});

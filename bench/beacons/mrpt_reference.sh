@@ -2,8 +2,8 @@
 # The MRPT reference of beacon-slam: MRPT's own rbpf-slam (package mrpt-apps) on a rawlog, over
 # seeds, its final beacon map scored against ground truth.
 #
-#   bench/beacons/mrpt_reference.sh [--rawlog FILE] [--truth FILE] [--ini FILE] [--seeds "1 2 .."]
-#                                   [--fit none|se2] [--keep DIR]
+#   bench/beacons/mrpt_reference.sh [--rawlog FILE] [--truth FILE | --truth-log LOG] [--ini FILE]
+#                                   [--seeds "1 2 .."] [--fit none|se2] [--build DIR] [--keep DIR]
 #
 # Defaults: MRPT's RO-SLAM demo (/usr/share/mrpt/datasets/RO-SLAM_demo.rawlog, its
 # RO-SLAM_demo_ground_truth.txt) with /usr/share/mrpt/config_files/rbpf-slam/
@@ -11,11 +11,13 @@
 # into a temporary folder (never into the repository) with RANDOM_SEED=<seed>, LOG_FREQUENCY=0,
 # SAVE_MAP_IMAGES=0, SAVE_3D_SCENE=0, SHOW_PROGRESS_IN_WINDOW=0 and logOutput_dir in that folder;
 # `rbpf-slam INI RAWLOG` runs, and its final map (finalMap_..._CBeaconMap_00_covs.txt: id x y z
-# and covariance) is matched to the truth by beacon id. Truth files: `id x y [z ...]` (MRPT's
-# ground-truth files; Plaza's *_TL.txt), `#` lines skipped. --fit se2 first moves the estimated
-# beacons by the rigid planar transform that best fits them to the truth (least squares; for a
-# map built in another frame, such as a rawlog that starts at (0, 0, 0)). Errors are planar
-# distances (the demo's beacons and estimates all have z = 0).
+# and covariance) is scored by civnav-eval, as beacon-slam's maps are: written as a beacons.csv
+# (`id,x,y,sxx,sxy,syy`) and given with `--beacons` against the GT_BEACONS of a truth log, by beacon
+# id. The truth log is `civnav-import rawlog RAWLOG --ground-truth TRUTH` (MRPT's `id x y z ...`
+# ground-truth files), or given with --truth-log (e.g. `civnav-import plaza FOLDER` for Plaza's
+# survey). --fit se2 reports the errors after civnav-eval's rigid SE(2) fit (for a map built in
+# another frame, such as a rawlog that starts at (0, 0, 0)), none those in the truth frame. Errors
+# are planar distances (the demo's beacons and estimates all have z = 0).
 #
 # Prints one row per seed (max and median beacon error in mm, beacons found of those in the
 # truth, MRPT's own "total time" in s: the wall-clock time of its mapping loop, and the CPU time,
@@ -25,6 +27,8 @@ set -euo pipefail
 
 rawlog=/usr/share/mrpt/datasets/RO-SLAM_demo.rawlog
 truth=/usr/share/mrpt/datasets/RO-SLAM_demo_ground_truth.txt
+truth_log=""
+build="$(cd "$(dirname "$0")/../.." && pwd)/build"
 ini=/usr/share/mrpt/config_files/rbpf-slam/RO-SLAM_simulatedData_MC.ini
 seeds="1 2 3 4 5 6 7 8 9 10"
 fit=none
@@ -33,16 +37,21 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --rawlog) rawlog="$2"; shift 2 ;;
     --truth) truth="$2"; shift 2 ;;
+    --truth-log) truth_log="$2"; shift 2 ;;
+    --build) build="$2"; shift 2 ;;
     --ini) ini="$2"; shift 2 ;;
     --seeds) seeds="$2"; shift 2 ;;
     --fit) fit="$2"; shift 2 ;;
     --keep) keep="$2"; shift 2 ;;
-    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
     *) echo "mrpt_reference.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
 command -v rbpf-slam >/dev/null || { echo "mrpt_reference.sh: rbpf-slam not found (package mrpt-apps)" >&2; exit 2; }
-for f in "$rawlog" "$truth" "$ini"; do
+for exe in civnav-import/civnav-import civnav-eval/civnav-eval; do
+  [ -x "$build/apps/$exe" ] || { echo "mrpt_reference.sh: $build/apps/$exe not built" >&2; exit 2; }
+done
+for f in "$rawlog" "${truth_log:-$truth}" "$ini"; do
   [ -r "$f" ] || { echo "mrpt_reference.sh: cannot read '$f'" >&2; exit 2; }
 done
 case "$fit" in none|se2) ;; *) echo "mrpt_reference.sh: --fit none|se2" >&2; exit 2 ;; esac
@@ -70,37 +79,32 @@ set_key() {
     END { if (insec && !done) print key "=" val }' "$1" > "$1.tmp" && mv "$1.tmp" "$1"
 }
 
-# score MAP TRUTH FIT: "max_mm median_mm found total"
+# The truth as a log with GT_BEACONS.
+if [ -z "$truth_log" ]; then
+  truth_log="$work/truth.lcmlog"
+  "$build/apps/civnav-import/civnav-import" rawlog "$rawlog" --ground-truth "$truth" \
+    --out "$truth_log" > "$work/import.txt"
+fi
+
+# score MAP DIR: "max_mm median_mm found total" from civnav-eval's beacon_summary.csv.
 score() {
-  awk -v fit="$3" '
-    FNR == NR { if ($0 ~ /^[ \t]*(#|%|$)/) next; est[$1] = 1; ex[$1] = $2; ey[$1] = $3; next }
-    { if ($0 ~ /^[ \t]*(#|%|$)/) next; total++; if ($1 in est) { n++; id[n] = $1; tx[n] = $2; ty[n] = $3 } }
-    END {
-      if (n == 0) { print "nan nan 0 " total; exit }
-      c = 1; s = 0; dx = 0; dy = 0
-      if (fit == "se2" && n >= 2) {
-        for (i = 1; i <= n; i++) { mex += ex[id[i]]; mey += ey[id[i]]; mtx += tx[i]; mty += ty[i] }
-        mex /= n; mey /= n; mtx /= n; mty /= n
-        for (i = 1; i <= n; i++) {
-          ax = ex[id[i]] - mex; ay = ey[id[i]] - mey; bx = tx[i] - mtx; by = ty[i] - mty
-          num += ax * by - ay * bx; den += ax * bx + ay * by
-        }
-        a = atan2(num, den); c = cos(a); s = sin(a)
-        dx = mtx - (c * mex - s * mey); dy = mty - (s * mex + c * mey)
-      }
-      for (i = 1; i <= n; i++) {
-        x = c * ex[id[i]] - s * ey[id[i]] + dx; y = s * ex[id[i]] + c * ey[id[i]] + dy
-        e[i] = sqrt((x - tx[i]) ^ 2 + (y - ty[i]) ^ 2) * 1000
-      }
-      for (i = 2; i <= n; i++) { v = e[i]; j = i - 1; while (j >= 1 && e[j] > v) { e[j + 1] = e[j]; j-- } e[j + 1] = v }
-      med = (n % 2) ? e[(n + 1) / 2] : (e[n / 2] + e[n / 2 + 1]) / 2
-      printf "%.1f %.1f %d %d\n", e[n], med, n, total
-    }' "$1" "$2"
+  awk 'BEGIN { print "id,x,y,sxx,sxy,syy" }
+       /^[ \t]*(#|%|$)/ { next }
+       { printf "%s,%s,%s,%s,%s,%s\n", $1, $2, $3, $5, $10, $6 }  # MRPT: id x y z C00 C11 C22 D2 D3 C01 C12 C12' "$1" > "$2/mrpt_beacons.csv"
+  "$build/apps/civnav-eval/civnav-eval" --truth "$truth_log" --run "$truth_log" \
+    --results "$2/eval" --beacons "$2/mrpt_beacons.csv" > "$2/eval.txt"
+  local frame=truth
+  [ "$fit" = se2 ] && frame='SE(2)'
+  awk -F, -v frame="$frame" '
+    NR == 1 { for (i = 1; i <= NF; i++) h[$i] = i; next }
+    $h["estimate"] == "beacons.csv" && $h["frame"] == frame {
+      printf "%.1f %.1f %d %d\n", 1000 * $h["max_m"], 1000 * $h["median_m"], $h["beacons"], $h["truth_beacons"] }' \
+    "$2/eval/beacon_summary.csv"
 }
 
 median() { sort -g | awk '{ v[NR] = $1 } END { if (NR == 0) { print "nan"; exit } print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 
-echo "# rbpf-slam $(basename "$ini") on $(basename "$rawlog"), truth $(basename "$truth"), fit $fit"
+echo "# rbpf-slam $(basename "$ini") on $(basename "$rawlog"), truth $(basename "$truth_log") (GT_BEACONS), fit $fit; scored by civnav-eval"
 printf "%-5s %10s %13s %8s %14s %10s\n" seed max_mm median_mm beacons total_time_s cpu_s
 : > "$work/rows"
 for seed in $seeds; do
@@ -123,7 +127,7 @@ for seed in $seeds; do
   [ -n "$map" ] || { echo "mrpt_reference.sh: no beacon map written for seed $seed" >&2; exit 1; }
   t=$(sed -n 's/.*total time: \([0-9.]*\) sec.*/\1/p' "$dir/rbpf.log" | tail -1)
   cpu=$(awk '{ printf "%.3f", $1 + $2 }' "$dir/cpu")
-  read -r emax emed found total <<< "$(score "$map" "$truth" "$fit")"
+  read -r emax emed found total <<< "$(score "$map" "$dir")"
   printf "%-5s %10s %13s %8s %14s %10s\n" "$seed" "$emax" "$emed" "$found/$total" "${t:-nan}" "$cpu"
   echo "$emax $emed $found $total ${t:-nan} $cpu" >> "$work/rows"
   if [ -n "$keep" ]; then mkdir -p "$keep"; cp -r "$dir" "$keep/"; fi

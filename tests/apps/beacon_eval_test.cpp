@@ -23,6 +23,7 @@ namespace {
 using apps_test::Dir;
 using apps_test::ReadText;
 using apps_test::RunCmd;
+using apps_test::WriteEvent;
 using apps_test::WriteText;
 
 const std::string kShipped = std::string(CIVNAV_SOURCE_DIR) + "/config/beacon_slam.ini";
@@ -153,18 +154,6 @@ TEST(BeaconEval, SimulatedWalkersThroughBeaconSlamAndCivnavEval) {
   EXPECT_NE(out.find("after SE(2)"), std::string::npos) << out;
 }
 
-template <class T>
-void Write(lcm::LogFile* log, const std::string& channel, const T& m) {
-  std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
-  m.encode(buf.data(), 0, static_cast<int>(buf.size()));
-  lcm::LogEvent e{};
-  e.timestamp = m.utime;
-  e.channel = channel;
-  e.datalen = static_cast<int32_t>(buf.size());
-  e.data = buf.data();
-  log->writeEvent(&e);
-}
-
 // A truth log written here (4 surveyed beacons, a straight 10 s path every 0.5 s) and result
 // files with known errors: beacons rotated by 90 degrees about the origin and one missing, the
 // path 0.2 m to the side with a gap.
@@ -183,13 +172,13 @@ TEST(BeaconEval, HandWrittenTruthAndResultFiles) {
       map.beacons.push_back(b);
     }
     map.n_beacons = 4;
-    Write(&log, "GT_BEACONS", map);
+    WriteEvent(&log, "GT_BEACONS", map);
     for (int k = 0; k <= 20; ++k) {
       pose2d_t p{};
       p.utime = 1000000 + 500000 * k;
       p.id = -1;
       p.x_m = 0.5 * k;
-      Write(&log, "GT_POSE", p);
+      WriteEvent(&log, "GT_POSE", p);
     }
   }
   // The run log carries nothing to score: only the files do.
@@ -198,7 +187,7 @@ TEST(BeaconEval, HandWrittenTruthAndResultFiles) {
     pose2d_t other{};
     other.utime = 5;
     other.id = 3;
-    Write(&log, "SOMETHING_ELSE", other);
+    WriteEvent(&log, "SOMETHING_ELSE", other);
   }
   // Beacons rotated by +90 degrees: (x, y) -> (-y, x); beacon 23 not placed.
   WriteText(d / "beacons.csv",

@@ -28,4 +28,17 @@ inline std::vector<Event> ReadEvents(const std::string& path) {
   return out;
 }
 
+/// Writes one message as an event stamped with its utime.
+template <class T>
+void WriteEvent(lcm::LogFile* log, const std::string& channel, const T& m) {
+  std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  lcm::LogEvent e{};
+  e.timestamp = m.utime;
+  e.channel = channel;
+  e.datalen = static_cast<int32_t>(buf.size());
+  e.data = buf.data();
+  log->writeEvent(&e);
+}
+
 }  // namespace civnav::apps_test
