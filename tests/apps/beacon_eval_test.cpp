@@ -230,6 +230,27 @@ TEST(BeaconEval, HandWrittenTruthAndResultFiles) {
   EXPECT_NEAR(D(p[0], "coverage"), 0.75, 1e-9);
   EXPECT_NE(out.find("missing 23"), std::string::npos) << out;
 
+  // Channels renamed in [channels]: with the truth pose on a channel the log does not have, only
+  // the beacons are scored; an unknown key stops civnav-eval (exit 2).
+  WriteText(d / "channels.ini", "[channels]\ntruth_pose = NOT_IN_THE_LOG\n");
+  ASSERT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "truth.lcmlog") + " --run " +
+                       (d / "run.lcmlog") + " --results " + (d / "eval_ch") + " --beacons " +
+                       (d / "beacons.csv") + " --path " + (d / "path.tum") + " --channels " +
+                       (d / "channels.ini"),
+                   &out),
+            0)
+      << out;
+  EXPECT_TRUE(std::filesystem::exists(d / "eval_ch/beacon_summary.csv"));
+  EXPECT_FALSE(std::filesystem::exists(d / "eval_ch/path_summary.csv"));
+  WriteText(d / "bogus.ini", "[channels]\nrobot_pose_typo = X\n");
+  EXPECT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "truth.lcmlog") + " --run " +
+                       (d / "run.lcmlog") + " --results " + (d / "eval_bogus") + " --channels " +
+                       (d / "bogus.ini"),
+                   &out),
+            2)
+      << out;
+  EXPECT_NE(out.find("robot_pose_typo"), std::string::npos) << out;
+
   // A tolerance below the 10 ms offset matches no pose; nothing else to score then fails (1).
   EXPECT_EQ(RunCmd(std::string(EVAL_EXE) + " --truth " + (d / "truth.lcmlog") + " --run " +
                        (d / "run.lcmlog") + " --results " + (d / "eval2") + " --path " +
