@@ -1,6 +1,7 @@
 // civnav-eval: a recorded run and its ground truth -> report.md, CSV tables and PNG plots.
 //
 //   civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR [--channels FILE]
+//               [--max-range M] [--beacons FILE] [--path FILE] [--tags FILE] [--time-tolerance S]
 //
 // FILE: an INI with one section [channels] naming the channels when they are not the defaults
 // (keys truth, truth_chain, displacement, track, chain), checked as strictly as any config.
@@ -389,7 +390,8 @@ int main(int argc, char** argv) {
   std::string beacons_csv, path_tum, tags_csv, tolerance = "0.1";
   const std::string usage =
       "Usage: civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR [--channels FILE]\n"
-      "                   [--max-range M]\n"
+      "                   [--max-range M] [--beacons FILE] [--path FILE] [--tags FILE]\n"
+      "                   [--time-tolerance S]\n"
       "Scores a recorded run against the simulator's ground truth (GT_* channels) and writes\n"
       "report.md, errors.csv, summary.csv, chain_summary.csv and PNG plots into DIR.\n"
       "FILE: an INI whose [channels] section renames channels (keys truth, truth_chain,\n"
