@@ -271,9 +271,15 @@ int RunBeacons(const std::string& truth_path, const std::string& run_path, const
   if (!truth.tags.empty()) {
     if (!run.tags.empty()) tag_sources.push_back({o.tag_poses, run.tags});
     if (!o.tags_csv.empty()) {
-      std::map<int32_t, std::vector<PlanarEstimate>> by_tag;
-      for (const PlanarEstimate& e : eval::ReadTagsCsv(o.tags_csv)) by_tag[e.id].push_back(e);
-      tag_sources.push_back({"tags.csv", by_tag});
+      // One source per `method` (beacon-slam writes the filter's `pf` and trilateration's `toa`
+      // rows side by side), or one without that column.
+      std::vector<std::string> methods;
+      const std::vector<PlanarEstimate> rows = eval::ReadTagsCsv(o.tags_csv, &methods);
+      std::map<std::string, std::map<int32_t, std::vector<PlanarEstimate>>> by_method;
+      for (size_t i = 0; i < rows.size(); ++i) by_method[methods[i]][rows[i].id].push_back(rows[i]);
+      for (const auto& [method, by_tag] : by_method) {
+        tag_sources.push_back({method.empty() ? "tags.csv" : "tags.csv (" + method + ")", by_tag});
+      }
     }
   }
   if (maps.empty() && paths.empty() && tag_sources.empty()) {

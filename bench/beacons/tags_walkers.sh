@@ -7,8 +7,8 @@ B=${1:-build}; shift 2>/dev/null || true
 SEEDS=${*:-1 2 3}
 T=$(mktemp -d)
 $B/apps/civnav-sim/civnav-sim --config config/beacons_walkers.ini --out "file://$T/w.lcmlog?mode=w" >/dev/null
-# The simulator turns 90 degrees within one 0.2 s odometry step: allowed as in the program tests.
-sed 's/max_step_rad = 1.5/max_step_rad = 3.2/' config/beacon_slam.ini > $T/sim.ini
+# The shipped config (the simulator turns at [robot] turn_rate_rad_s, which it accepts).
+cp config/beacon_slam.ini $T/sim.ini
 $B/bench/beacons/civnav_score_tags --truth-map $T/w.lcmlog $T/truth_map.csv 0.1 >/dev/null
 SURVEY=$(awk -F, 'NR>1 && NR<=4 {printf "%s%s %s %s", (NR>2?", ":""), $1, $2, $3}' $T/truth_map.csv)
 (cat $T/sim.ini; printf '\n[survey]\nbeacons = %s\n' "$SURVEY") > $T/survey.ini

@@ -344,6 +344,14 @@ TEST(ResultFiles, TagsCsv) {
   EXPECT_EQ(t[1].id, 2);
   EXPECT_EQ(t[1].x, 3);
   EXPECT_EQ(t[1].sxy, 0.05);
+  std::vector<std::string> methods;
+  const TempFile with_method("tags_m.csv",
+                             "utime,tag,x,y,sxx,sxy,syy,method\n1,0,1,2,1,0,1,pf\n"
+                             "1,0,1.5,2,1,0,1,toa\n");
+  ASSERT_EQ(ReadTagsCsv(with_method.path, &methods).size(), 2u);
+  EXPECT_EQ(methods, (std::vector<std::string>{"pf", "toa"}));
+  ReadTagsCsv(f.path, &methods);
+  EXPECT_EQ(methods, (std::vector<std::string>{"", ""}));
   const TempFile header("tags_h.csv", "utime,tag,x,y\n1,0,1,2\n");
   EXPECT_NE(ErrorOf([&] {
               ReadTagsCsv(header.path);

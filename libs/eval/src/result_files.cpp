@@ -124,9 +124,12 @@ std::vector<PlanarEstimate> ReadTumPath(const std::string& path) {
   return out;
 }
 
-std::vector<PlanarEstimate> ReadTagsCsv(const std::string& path) {
+std::vector<PlanarEstimate> ReadTagsCsv(const std::string& path,
+                                        std::vector<std::string>* methods) {
   CsvReader csv(path);
   ExpectHeader(csv, {"utime", "tag", "x", "y", "sxx", "sxy", "syy"});
+  const int method = csv.Column("method");
+  if (methods) methods->clear();
   std::vector<PlanarEstimate> out;
   std::vector<std::string> f;
   while (csv.Next(&f)) {
@@ -142,6 +145,7 @@ std::vector<PlanarEstimate> ReadTagsCsv(const std::string& path) {
     e.sxy = Real(f[5], "sxy", at);
     e.syy = Real(f[6], "syy", at);
     out.push_back(e);
+    if (methods) methods->push_back(method >= 0 ? f[static_cast<size_t>(method)] : "");
   }
   return out;
 }
