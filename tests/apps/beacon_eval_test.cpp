@@ -139,13 +139,22 @@ TEST(BeaconEval, SimulatedWalkersThroughBeaconSlamAndCivnavEval) {
   EXPECT_TRUE(std::isfinite(D(Find(paths, {{"estimate", "CIVNAV_ROBOT_POSE"}}), "mean_nees")));
   EXPECT_TRUE(std::isnan(D(Find(paths, {{"estimate", "path.tum"}}), "mean_nees")));
   const auto tags = Table(d / "eval/tag_summary.csv");
-  ASSERT_EQ(tags.size(), 3u);  // three walkers, from tags.csv (no CIVNAV_TAG_POSES in the run)
+  // Three walkers, from the tags.csv written here and from beacon-slam's CIVNAV_TAG_POSES (the
+  // tags as the filter runs, on the map still being built: scored, not bounded here).
+  ASSERT_EQ(tags.size(), 6u);
+  size_t from_file = 0;
   for (const auto& t : tags) {
-    EXPECT_EQ(t.at("estimate"), "tags.csv");
+    if (t.at("estimate") != "tags.csv") {
+      EXPECT_EQ(t.at("estimate"), "CIVNAV_TAG_POSES");
+      EXPECT_TRUE(std::isfinite(D(t, "rmse_m")));
+      continue;
+    }
+    ++from_file;
     EXPECT_EQ(t.at("matched"), t.at("truth"));
     EXPECT_NEAR(D(t, "rmse_m"), 0.5, 1e-9);
     EXPECT_NEAR(D(t, "mean_nees"), 1.0, 1e-9);  // (0.09 + 0.16) / 0.25
   }
+  EXPECT_EQ(from_file, 3u);
   const std::string report = ReadText(d / "eval/report.md");
   EXPECT_NE(report.find("## Beacon map"), std::string::npos);
   EXPECT_NE(report.find("## Path"), std::string::npos);
