@@ -1,6 +1,7 @@
 // civnav-eval: a recorded run and its ground truth -> report.md, CSV tables and PNG plots.
 //
 //   civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR [--channels FILE]
+//               [--max-range M] [--beacons FILE] [--path FILE] [--tags FILE] [--time-tolerance S]
 //
 // FILE: an INI with one section [channels] naming the channels when they are not the defaults
 // (keys truth, truth_chain, displacement, track, chain), checked as strictly as any config.
@@ -8,6 +9,10 @@
 // Corners: when the truth log carries GT_CORNERS (civnav-sim's rooms stream), the run's
 // CIVNAV_CORNERS (corner-extractor) are scored against them instead (corners.cpp);
 // --max-range M is the range cap of that matching (default 10 m).
+//
+// Beacons: when the truth log carries GT_BEACONS or GT_POSE (civnav-sim's beacons stream, the
+// importers), the run's CIVNAV_BEACON_MAP / CIVNAV_ROBOT_POSE / CIVNAV_TAG_POSES (beacon-slam) and
+// the files of --beacons, --path, --tags are scored against them (beacons.cpp).
 //
 // Displacement: Truth from GT_DISPLACEMENT / GT_CHAIN (civnav-sim), estimates
 // from CIVNAV_DISPLACEMENT (per-frame solves), CIVNAV_DISPLACEMENT_TRACK (EKF) and CIVNAV_CHAIN.
@@ -24,6 +29,7 @@
 #include <map>
 #include <sstream>
 
+#include "beacons.h"
 #include "civnav/convert/displacement.h"
 #include "civnav/core/csv.h"
 #include "civnav/core/time.h"
@@ -58,6 +64,7 @@ struct Channels {
   std::string truth_corners = "GT_CORNERS";
   std::string truth_corners_ambiguous = "GT_CORNERS_AMBIGUOUS";
   std::string corners = "CIVNAV_CORNERS";
+  civnav::evalapp::BeaconEvalOptions beacons;  // its channel names (truth_beacons, ...)
   std::string truth_stripes = "GT_STRIPE_CENTRES";
   std::string truth_reflections = "GT_STRIPE_REFLECTIONS";
   std::string profiles = "CIVNAV_RANGE_PROFILES";
@@ -79,6 +86,15 @@ Channels LoadChannels(const std::string& path) {
   c.truth_stripes = config.GetStringOr("channels", "truth_stripes", c.truth_stripes);
   c.truth_reflections = config.GetStringOr("channels", "truth_reflections", c.truth_reflections);
   c.profiles = config.GetStringOr("channels", "profiles", c.profiles);
+  auto& b = c.beacons;
+  for (auto [key, value] : {std::pair<const char*, std::string*>{"truth_beacons", &b.truth_beacons},
+                            {"truth_pose", &b.truth_pose},
+                            {"truth_tags", &b.truth_tags},
+                            {"beacon_map", &b.beacon_map},
+                            {"robot_pose", &b.robot_pose},
+                            {"tag_poses", &b.tag_poses}}) {
+    *value = config.GetStringOr("channels", key, *value);
+  }
   config.CheckAllUsed();
   return c;
 }
@@ -249,6 +265,9 @@ void PlotErrors(const ErrorStats& a, const ErrorStats* b, const std::string& tit
 int Run(const std::string& truth_path, const std::string& run_path, const std::string& out,
         const Channels& ch, double max_range_m, const std::string& reference,
         std::string* summary_line) {
+  if (civnav::evalapp::HasBeaconTruth(truth_path, ch.beacons)) {
+    return civnav::evalapp::RunBeacons(truth_path, run_path, out, ch.beacons, summary_line);
+  }
   if (civnav::evalapp::LogHasChannel(truth_path, ch.truth_stripes)) {
     civnav::evalapp::StripeEvalOptions o{ch.truth_stripes, ch.truth_reflections, ch.profiles,
                                          reference};
@@ -381,9 +400,12 @@ int Run(const std::string& truth_path, const std::string& run_path, const std::s
 
 int main(int argc, char** argv) {
   std::string truth, run, results, channels, max_range = "10", reference;
+  std::string beacons_csv, path_tum, tags_csv, tolerance = "0.1";
   const std::string usage =
       "Usage: civnav-eval --truth SIM.lcmlog --run RUN.lcmlog --results DIR [--channels FILE]\n"
-      "                   [--max-range M] [--reference RUN2.lcmlog]\n"
+      "                   [--max-range M] [--reference RUN2.lcmlog] [--beacons FILE] [--path "
+      "FILE]\n"
+      "                   [--tags FILE] [--time-tolerance S]\n"
       "Scores a recorded run against the simulator's ground truth (GT_* channels) and writes\n"
       "report.md, errors.csv, summary.csv, chain_summary.csv and PNG plots into DIR.\n"
       "FILE: an INI whose [channels] section renames channels (keys truth, truth_chain,\n"
@@ -399,7 +421,16 @@ int main(int argc, char** argv) {
       "range profiles' raw stripe centres are scored against the true ones: centre RMS against\n"
       "the Cramer-Rao bound, right region over the reflection columns, profile error by r(k),\n"
       "coverage; --reference RUN2.lcmlog (e.g. stripe-to-scan's reference path) adds the\n"
-      "two-path agreement. report.md, stripes_summary.csv, stripes_resolution.csv, PNG.\n";
+      "two-path agreement. report.md, stripes_summary.csv, stripes_resolution.csv, PNG.\n"
+      "Beacons: when SIM.lcmlog holds GT_BEACONS or GT_POSE (keys truth_beacons, truth_pose,\n"
+      "truth_tags, beacon_map, robot_pose, tag_poses; defaults GT_BEACONS, GT_POSE, GT_TAG_POSES,\n"
+      "CIVNAV_BEACON_MAP, CIVNAV_ROBOT_POSE, CIVNAV_TAG_POSES), the last beacon map, the robot\n"
+      "poses and the tags of RUN.lcmlog are scored, and the files given by\n"
+      "  --beacons beacons.csv  --path path.tum  --tags tags.csv  (beacon-slam --results files)\n"
+      "in the truth frame and after a rigid SE(2) fit; truth and estimate are matched by utime\n"
+      "within --time-tolerance S seconds (default 0.1). report.md, beacon_summary.csv,\n"
+      "beacon_errors.csv, path_summary.csv, path_errors.csv, tag_summary.csv, beacons_map.png,\n"
+      "path_error.png.\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -410,13 +441,18 @@ int main(int argc, char** argv) {
       std::cout << "civnav-eval " << civnav::runtime::Version() << "\n";
       return 0;
     }
+    std::string* beacon_option = a == "--beacons"          ? &beacons_csv
+                                 : a == "--path"           ? &path_tum
+                                 : a == "--tags"           ? &tags_csv
+                                 : a == "--time-tolerance" ? &tolerance
+                                                           : nullptr;
     std::string* dst = a == "--truth"       ? &truth
                        : a == "--run"       ? &run
                        : a == "--results"   ? &results
                        : a == "--channels"  ? &channels
                        : a == "--max-range" ? &max_range
                        : a == "--reference" ? &reference
-                                            : nullptr;
+                                            : beacon_option;
     if (dst == nullptr || i + 1 >= argc) {
       std::cerr << "civnav-eval: bad option '" << a << "'\n" << usage;
       return 2;
@@ -435,9 +471,17 @@ int main(int argc, char** argv) {
               << "'\n";
     return 2;
   }
+  const double tolerance_s = std::strtod(tolerance.c_str(), &end);
+  if (end == tolerance.c_str() || *end != '\0' || !(tolerance_s >= 0) ||
+      !std::isfinite(tolerance_s)) {
+    std::cerr << "civnav-eval: --time-tolerance must be a number of seconds >= 0, not '"
+              << tolerance << "'\n";
+    return 2;
+  }
   // Start-up errors (exit status 2, as for every civnav program): an unreadable log, a results
   // folder that cannot be created. A failure while scoring is 1.
-  for (const std::string& log : {truth, run}) {
+  for (const std::string& log : {truth, run, beacons_csv, path_tum, tags_csv}) {
+    if (log.empty()) continue;
     if (!std::ifstream(log)) {
       std::cerr << "civnav-eval: cannot open '" << log << "': " << std::strerror(errno) << "\n";
       return 2;
@@ -460,7 +504,12 @@ int main(int argc, char** argv) {
   std::string summary, error;
   int status = 0;
   try {
-    status = Run(truth, run, results, LoadChannels(channels), max_range_m, reference, &summary);
+    Channels ch = LoadChannels(channels);
+    ch.beacons.beacons_csv = beacons_csv;
+    ch.beacons.path_tum = path_tum;
+    ch.beacons.tags_csv = tags_csv;
+    ch.beacons.tolerance_s = tolerance_s;
+    status = Run(truth, run, results, ch, max_range_m, reference, &summary);
   } catch (const civnav::ConfigError& e) {
     error = std::string("configuration error: ") + e.what();
     status = 2;

@@ -55,3 +55,8 @@ civnav_add_program_test(rooms_programs_test SOURCES rooms_programs_test.cpp DEPS
 # civnav-sim's stripes stream -> stripe-to-scan (both paths) -> civnav-eval's stripe scoring.
 civnav_add_program_test(stripes_programs_test SOURCES stripes_programs_test.cpp
   DEPS civnav::lcmtypes civnav::core)
+
+# civnav-eval's beacon scoring: civnav-sim beacons -> beacon-slam -> civnav-eval with bounds, and
+# hand-written truth and result files with known errors.
+civnav_add_program_test(beacon_eval_programs_test SOURCES beacon_eval_test.cpp
+  DEPS civnav::core civnav::lcmtypes)
