@@ -632,7 +632,18 @@ TEST(BeaconSlamProgram, Plaza1ThroughTheImporter) {
   const Errors p = ScorePath(d / "res/path.tum", Messages<pose2d_t>(in, "GT_POSE"), &path_rows);
   EXPECT_EQ(path_rows, Messages<odometry_t>(in, "CIVNAV_ODOMETRY").size());
   EXPECT_EQ(CountBeaconsInMrptFile(d / "res/beacons.mrpt"), 4u);
-  // Not the targets (not reached yet): the figures are reported, docs/beacons.md.
+  // The shipped config's seed 1 (docs/beacons.md: seeds 1-5 give 0.12-0.96 m RMS after SE(2),
+  // so the beacon target is met on some seeds only; the path target on all five). Plaza
+  // 1's radios read 7% long (a fit of the ranges against the survey and the GPS path gives scale
+  // 1.069, bias 0.03 m): the sampled calibration learns it, and the map is the right size.
+  EXPECT_LT(b.rms_se2, 0.3);
+  EXPECT_LT(b.max_se2, 0.5);
+  EXPECT_LT(p.rms_se2, 0.6);
+  const size_t at = out.find("range_scale=");
+  ASSERT_NE(at, std::string::npos) << out;
+  const double scale = std::stod(out.substr(at + 12));
+  EXPECT_GT(scale, 1.04);
+  EXPECT_LT(scale, 1.10);
   std::printf(
       "plaza1: beacons RMS %.3f max %.3f m (truth frame), %.3f / %.3f after SE(2); path "
       "ATE %.3f / %.3f m; %s\n",

@@ -27,11 +27,14 @@ TEST(Calibration, EstimatesTheRangeBiasOfBiasedRadios) {
   o.seed = 11;
   BeaconSlamSettings s = Settings();
   s.calibration.bias_prior_sigma_m = 0.4;
-  BeaconSlam slam(s);
-  testing::Feed(slam, testing::Simulate(testing::FourBeacons(), o));
-  const RangeCalibration c = slam.MeanCalibration();
-  EXPECT_NEAR(c.bias_m, 0.3, 0.1);
-  EXPECT_NEAR(c.scale, 1.0, 0.02);
+  for (const bool sampled : {true, false}) {  // mode = sampled (the default) and mode = global
+    s.calibration.sampled = sampled;
+    BeaconSlam slam(s);
+    testing::Feed(slam, testing::Simulate(testing::FourBeacons(), o));
+    const RangeCalibration c = slam.MeanCalibration();
+    EXPECT_NEAR(c.bias_m, 0.3, 0.1) << (sampled ? "sampled" : "global");
+    EXPECT_NEAR(c.scale, 1.0, 0.02) << (sampled ? "sampled" : "global");
+  }
   // Without calibration nothing is estimated.
   BeaconSlamSettings off = s;
   off.calibration.enabled = false;

@@ -89,7 +89,7 @@ BeaconSlamSettings LoadBeaconSlamSettings(const Config& c) {
 
   CalibrationModel& k = s.calibration;
   const std::string mode =
-      c.GetChoiceOr("calibration", "mode", "global", {"global", "sampled", "none"});
+      c.GetChoiceOr("calibration", "mode", "sampled", {"global", "sampled", "none"});
   k.enabled = mode != "none";
   k.sampled = mode == "sampled";
   k.scale_prior_sigma =

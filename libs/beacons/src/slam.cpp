@@ -173,7 +173,7 @@ class BeaconSlam::Particles
     // A sampled calibration: the seed, trilaterated from the raw ranges, is moved along the ray
     // from the robot to the particle's calibrated range, and its sigma grows by half the move.
     double grow2 = 0.0;
-    if (settings.calibration.sampled && p.cal.scale > 0.0) {
+    if (settings.calibration.enabled && settings.calibration.sampled && p.cal.scale > 0.0) {
       const double d = std::hypot(lx, ly);
       const double dc = (d - p.cal.bias_m) / p.cal.scale;
       if (d > 1e-6 && dc > 0.0) {
@@ -224,7 +224,7 @@ class BeaconSlam::Particles
           prior = store.Get(p.map, job.index);
         }
         if (prior == nullptr) continue;
-        if (cm.sampled) {  // jitter of the particle's own constant calibration
+        if (cm.enabled && cm.sampled) {  // jitter of the particle's own constant calibration
           p.cal.scale += Normal(cm.scale_walk_sigma);
           p.cal.bias_m += Normal(cm.bias_walk_sigma_m);
         } else if (cm.enabled) {  // process noise of the calibration between range updates
@@ -282,7 +282,7 @@ BeaconSlam::BeaconSlam(const BeaconSlamSettings& settings) : settings_(settings)
     ParticleState& p = *part.d;
     p.token = particles_->store.NewToken();
     p.heading_bias = particles_->Normal(settings_.heading_bias.prior_sigma_rad_per_m);
-    if (settings_.calibration.sampled) {
+    if (settings_.calibration.enabled && settings_.calibration.sampled) {
       p.cal.scale = 1.0 + particles_->Normal(settings_.calibration.scale_prior_sigma);
       p.cal.bias_m = particles_->Normal(settings_.calibration.bias_prior_sigma_m);
     } else if (settings_.calibration.enabled) {

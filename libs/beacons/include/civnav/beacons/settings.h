@@ -51,7 +51,7 @@ struct CalibrationModel {
   /// among them (no Kalman update of the calibration); a new beacon's seed is moved along the
   /// ray from the robot to the particle's calibrated range. mode = global: a Gaussian per
   /// particle, updated with each range (range_model.h).
-  bool sampled = false;
+  bool sampled = true;
   double scale_prior_sigma = 0.03;
   double bias_prior_sigma_m = 0.3;
   double scale_walk_sigma = 0.0002;  ///< per range update
