@@ -23,6 +23,7 @@
 #include "civnav/beacons/map_file.h"
 #include "civnav/beacons/settings.h"
 #include "civnav/core/csv.h"
+#include "civnav/eval/path_plot.h"
 #include "civnav/plot/plot.h"
 
 namespace civnav::apps {
@@ -159,6 +160,19 @@ void BeaconSlamNode::Start(runtime::Context& ctx) {
                             [this, &ctx](const odometry_t& m) { OnOdometry(ctx, m); });
   ctx.Subscribe<beacon_ranges_t>(ctx.Channel("ranges"),
                                  [this, &ctx](const beacon_ranges_t& m) { OnRanges(ctx, m); });
+  // The true poses only for the error plot of --results (never given to the estimator: the
+  // ground-truth removal test checks that every output is unchanged without them).
+  if (!options_.results_dir.empty()) {
+    ctx.Subscribe<pose2d_t>(ctx.Channel("truth_pose"), [this](const pose2d_t& m) {
+      eval::PlanarEstimate t;
+      t.utime = m.utime;
+      t.id = m.id;
+      t.x = m.x_m;
+      t.y = m.y_m;
+      t.theta = m.theta_rad;
+      truth_poses_.push_back(t);
+    });
+  }
 }
 
 bool BeaconSlamNode::InOrder(runtime::Context& ctx, int64_t utime, const char* what) {
@@ -576,6 +590,20 @@ void BeaconSlamNode::WriteResults(const Results& r) const {
           << std::sin(h) << ' ' << std::cos(h) << '\n';
     }
     if (!tum) throw std::runtime_error("cannot write " + (dir / "path.tum").string());
+  }
+  if (!truth_poses_.empty() && !path.empty()) {
+    std::vector<eval::PlanarEstimate> estimate;
+    for (size_t i = 0; i < path.size() && i < times.size(); ++i) {
+      eval::PlanarEstimate e;
+      e.utime = times[i];
+      e.id = -1;
+      e.x = path[i].x;
+      e.y = path[i].y;
+      e.theta = path[i].theta;
+      estimate.push_back(e);
+    }
+    eval::SavePathErrorPng(estimate, truth_poses_, 100000, (dir / "path_error.png").string(),
+                           "beacon-slam: final path against the log's true poses");
   }
   {
     CsvWriter csv((dir / "tags.csv").string(), kTagHeader);

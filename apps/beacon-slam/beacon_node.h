@@ -14,6 +14,7 @@
 #include "civnav/beacons/align.h"
 #include "civnav/beacons/slam.h"
 #include "civnav/beacons/tags.h"
+#include "civnav/eval/planar.h"
 #include "civnav/runtime/program.h"
 
 namespace civnav::apps {
@@ -96,6 +97,7 @@ class BeaconSlamNode : public runtime::Node {
   uint64_t live_map_version_ = UINT64_MAX;
   std::vector<TagEpoch> tag_epochs_;
   std::vector<double> tag_latency_ms_;
+  std::vector<eval::PlanarEstimate> truth_poses_;  // [channels] truth_pose: path_error.png only
   uint64_t tag_published_ = 0;
 
   // The ToA baseline (mode toa).

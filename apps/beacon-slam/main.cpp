@@ -18,9 +18,12 @@ int main(int argc, char** argv) {
       "tie a SLAM map and path to the site (rigid SE(2) fit at the end). People's tags (tag_id >=\n"
       "0): a particle filter per tag on the live map, published as they range; at the end re-run\n"
       "on the finished map for tags.csv, with ToA trilateration beside it.\n"
-      "It never reads GT_* channels. With --results DIR it writes beacons.csv, path.tum (TUM, the\n"
-      "final best path, one pose per odometry step; toa: one per fix), tags.csv, map.png,\n"
-      "tags.png and beacons.mrpt (an mrpt::maps::CBeaconMap, serialized).",
+      "The estimator never reads GT_* channels. With --results DIR it writes beacons.csv, "
+      "path.tum\n"
+      "(TUM, the final best path, one pose per odometry step; toa: one per fix), tags.csv,\n"
+      "map.png, tags.png and beacons.mrpt (an mrpt::maps::CBeaconMap, serialized), and, when the\n"
+      "log carries the robot's true poses (channel truth_pose), path_error.png: the final path's\n"
+      "error against time (those poses are read for that plot only, with --results only).",
       {{"odometry", "CIVNAV_ODOMETRY", "in: odometry_t"},
        {"ranges", "CIVNAV_BEACON_RANGES",
         "in: beacon_ranges_t (tag_id -1: the robot's radio; >= 0: a person's tag)"},
@@ -29,7 +32,10 @@ int main(int argc, char** argv) {
         "out: beacon_map_t, the initialised beacons after each range "
         "update"},
        {"tags", "CIVNAV_TAG_POSES",
-        "out: pose2d_t (id = tag id, x-y covariance), after each tag ranging epoch"}},
+        "out: pose2d_t (id = tag id, x-y covariance), after each tag ranging epoch"},
+       {"truth_pose", "GT_POSE",
+        "in, with --results only: pose2d_t, the robot's true poses, for path_error.png; never "
+        "seen by the estimator"}},
       true,
       {{"--seed", "N", "random seed of the particle filter", "particles", "seed"},
        {"--particles", "N", "particle count", "particles", "count"},

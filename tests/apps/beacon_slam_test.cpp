@@ -359,6 +359,11 @@ void CheckGroundTruthRemoval(const std::string& scenario, size_t min_tag_rows,
   for (const char* f : {"beacons.csv", "path.tum", "beacons.mrpt", "tags.csv"}) {
     EXPECT_EQ(ReadText(d / (std::string("a/") + f)), ReadText(d / (std::string("b/") + f))) << f;
   }
+  // The true poses are read for the error plot of --results only: there with them, absent
+  // without them.
+  EXPECT_TRUE(std::filesystem::exists(d / "a/path_error.png"));
+  EXPECT_GT(std::filesystem::file_size(d / "a/path_error.png"), 1000u);
+  EXPECT_FALSE(std::filesystem::exists(d / "b/path_error.png"));
   const std::string tags = ReadText(d / "a/tags.csv");
   EXPECT_GE(static_cast<size_t>(std::count(tags.begin(), tags.end(), '\n')), min_tag_rows + 1);
 }
