@@ -130,6 +130,8 @@ BeaconSlamNode::BeaconSlamNode(const Config& config, const runtime::Options& opt
     }
   }
   beacons::TagFilterSettings& t = tag_settings_;
+  tag_publish_max_sigma_m_ = config.GetDoubleOr("tags", "publish_max_sigma_m",
+                                                tag_publish_max_sigma_m_, Bounds::Positive());
   t.particles = static_cast<int>(config.GetIntOr("tags", "particles", t.particles, 1, 1000000));
   t.seed = static_cast<uint64_t>(
       config.GetIntOr("tags", "seed", static_cast<int64_t>(slam_.settings().seed), 0, INT64_MAX));
@@ -381,6 +383,16 @@ void BeaconSlamNode::OnTagRanges(runtime::Context& ctx, const beacon_ranges_t& m
     return;
   }
   if (!ok) return;
+  // Not yet observable (a ring around the only beacon placed, or two mirror points): the largest
+  // standard deviation of the particles is above the bound; counted, not published.
+  const double tr = 0.5 * (e.sxx + e.syy);
+  const double largest =
+      tr + std::sqrt(std::max(0.0, 0.25 * (e.sxx - e.syy) * (e.sxx - e.syy) + e.sxy * e.sxy));
+  if (!(std::sqrt(std::max(0.0, largest)) <= tag_publish_max_sigma_m_)) {
+    ctx.Count("tag_unconverged", at + ": largest sigma " + std::to_string(std::sqrt(largest)) +
+                                     " m above [tags] publish_max_sigma_m");
+    return;
+  }
   pose2d_t out{};
   out.utime = msg.utime;
   out.source = "beacon-slam";

@@ -99,6 +99,7 @@ class BeaconSlamNode : public runtime::Node {
   std::vector<double> tag_latency_ms_;
   std::vector<eval::PlanarEstimate> truth_poses_;  // [channels] truth_pose: path_error.png only
   uint64_t tag_published_ = 0;
+  double tag_publish_max_sigma_m_ = 2.0;  // [tags] publish_max_sigma_m: live tags only
 
   // The ToA baseline (mode toa).
   double toa_window_s_ = 0.0;

@@ -464,9 +464,16 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
   EXPECT_EQ(poses.size(), 200u);                        // 201 odometry messages, one jump rejected
   Messages<beacon_map_t>(events, "CIVNAV_BEACON_MAP");  // each valid (finite)
   // Tag 4's epochs on the live map, each valid (finite), the bad ones left out.
+  // Two beacons leave two mirror points for the tag: the epochs whose particles still straddle
+  // both are counted (tag_unconverged), not published.
   const auto tags = Messages<pose2d_t>(events, "CIVNAV_TAG_POSES");
-  EXPECT_GE(tags.size(), 15u);
-  EXPECT_LE(tags.size(), 18u);  // 21 epochs, 3 rejected, the first maybe before the map
+  size_t unconverged = 0;
+  if (const size_t at = out.find("tag_unconverged "); at != std::string::npos) {
+    unconverged = std::stoul(out.substr(at + 16));
+  }
+  EXPECT_GE(tags.size() + unconverged, 15u) << out;
+  EXPECT_LE(tags.size() + unconverged,
+            18u);  // 21 epochs, 3 rejected, the first maybe before the map
   for (const auto& t : tags) EXPECT_EQ(t.id, 4);
   EXPECT_EQ(Field(out, "tag_epochs"), "19") << out;  // those the runtime rejected are not kept
   size_t rows = 0;

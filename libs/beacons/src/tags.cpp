@@ -193,7 +193,7 @@ bool TagTracker::Update(int32_t tag, int64_t utime, const std::vector<TagRange>&
   size_t judged_out = 0;
   for (double s : f.scratch) judged_out += s < 0.5 * static_cast<double>(n) ? 1 : 0;
   counters_.outliers += judged_out;
-  f.lost = usable_.size() >= 2 && judged_out == usable_.size() ? f.lost + 1 : 0;
+  f.lost = usable_.size() >= 2 && 2 * judged_out > usable_.size() ? f.lost + 1 : 0;
   // Normalise; N_eff; estimate; resample.
   double sum = 0.0;
   for (double& lw : f.lw) {
