@@ -37,6 +37,7 @@ using apps_test::WriteText;
 
 using apps_test::Event;
 using apps_test::ReadEvents;
+using apps_test::WriteEvent;
 
 // Every message on `channel`, decoded exactly and valid (so finite).
 template <class T>
@@ -51,18 +52,6 @@ std::vector<T> Messages(const std::vector<Event>& events, const std::string& cha
     out.push_back(m);
   }
   return out;
-}
-
-template <class T>
-void Write(lcm::LogFile* log, const std::string& channel, const T& m) {
-  std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
-  m.encode(buf.data(), 0, static_cast<int>(buf.size()));
-  lcm::LogEvent e{};
-  e.timestamp = m.utime;
-  e.channel = channel;
-  e.datalen = static_cast<int32_t>(buf.size());
-  e.data = buf.data();
-  log->writeEvent(&e);
 }
 
 std::string Url(const std::string& path, const std::string& query) {
@@ -406,7 +395,7 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
     early.tag_id = -1;
     early.ranges = {{1, 5.0, 0.0}};
     early.n_ranges = 1;
-    Write(&log, "CIVNAV_BEACON_RANGES", early);  // before the first odometry
+    WriteEvent(&log, "CIVNAV_BEACON_RANGES", early);  // before the first odometry
     double x = 0;
     const double bx[2] = {10, 20}, by[2] = {5, -6};
     for (int k = 0; k <= 200; ++k) {
@@ -418,7 +407,7 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
       if (k == 120) {
         o.dx_m = 100;  // a jump
       }
-      Write(&log, "CIVNAV_ODOMETRY", o);
+      WriteEvent(&log, "CIVNAV_ODOMETRY", o);
       if (k % 2 == 1) {
         beacon_ranges_t r{};
         r.utime = o.utime;
@@ -431,7 +420,7 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
         if (k == 55) r.ranges.push_back({7, 500.0, 0.0});  // too long: counted
         if (k == 57) r.utime -= 150000;                    // older than the odometry
         r.n_ranges = static_cast<int16_t>(r.ranges.size());
-        Write(&log, "CIVNAV_BEACON_RANGES", r);
+        WriteEvent(&log, "CIVNAV_BEACON_RANGES", r);
       }
       if (k == 61 || k >= 181) {
         // A person's tag 4 between the beacons; late on, bad tag input.
@@ -448,7 +437,7 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
         if (k == 189) t.utime -= 250000;                           // rejected: backwards
         if (k == 191) t.ranges = {{9, 3.0, 0.0}};                  // rejected: tag_no_usable_range
         t.n_ranges = static_cast<int16_t>(t.ranges.size());
-        Write(&log, "CIVNAV_BEACON_RANGES", t);
+        WriteEvent(&log, "CIVNAV_BEACON_RANGES", t);
       }
     }
   }
