@@ -27,10 +27,13 @@
 //      against 0.8) but wider (width term) and away from the neighbours (continuity term) loses;
 //      With continuity = path the neighbours' median is replaced by one path through the frame:
 //      per column either one candidate or "no stripe", chosen to maximise over all columns
-//        sum_u S0(u)  -  continuity_weight * sum_u min(1, |c_u - c_{u-1}| / continuity_px)
-//                     -  break_cost * (number of ends of stripe pieces)
-//      where S0 is the score above without the continuity term and a column left without a
-//      stripe scores gap_score (exact, by dynamic programming over the columns). A piece must
+//        sum_u S0(u)  -  sum_u min(2 break_cost, continuity_weight |c_u - c_{u-1}| /
+//                                   continuity_px)
+//                     -  break_cost * (ends of stripe pieces inside the image)
+//      where S0 is the score above without the continuity term and with its amplitude relative
+//      to the frame's typical brightest region (the median over columns of I_max, capped at 1),
+//      and a column left without a stripe scores gap_score (exact, by dynamic programming over
+//      the columns). A piece must
 //      earn its two ends: an isolated bright column, or a textured object whose lobes jump from
 //      column to column, loses to "no stripe" or to a continuous stripe beside it; such columns
 //      are counted as unsupported;
