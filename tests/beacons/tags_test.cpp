@@ -44,11 +44,11 @@ TagFilterSettings Settings() {
 
 std::vector<TagRange> RangesFrom(double x, double y, const std::vector<KnownBeacon>& map,
                                  std::mt19937_64& rng, double sigma) {
-  std::normal_distribution<double> n(0.0, sigma);
+  std::normal_distribution<double> n(0.0, 1.0);  // scaled: sigma may be 0 (exact ranges)
   std::vector<TagRange> out;
   for (const KnownBeacon& b : map) {
-    out.push_back(
-        {b.id, std::sqrt((b.x - x) * (b.x - x) + (b.y - y) * (b.y - y) + kDz * kDz) + n(rng)});
+    out.push_back({b.id, std::sqrt((b.x - x) * (b.x - x) + (b.y - y) * (b.y - y) + kDz * kDz) +
+                             sigma * n(rng)});
   }
   return out;
 }
