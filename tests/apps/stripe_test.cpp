@@ -560,8 +560,8 @@ TEST(StripeToScan, RealKheraImagesEndToEndWithTheShippedConfig) {
     // inspection of the overlays): a point outside that band is not the stripe.
     for (const auto& q : p.points) outside += q.v_px < 190 || q.v_px > 310;
   }
-  EXPECT_GE(points - outside, 6100);  // 6178 measured; 5983 with continuity = neighbours
-  EXPECT_LE(outside, 100);            // 62 measured; 406 with continuity = neighbours
+  EXPECT_GE(points - outside, 6100);  // 6173 measured; 5983 with continuity = neighbours
+  EXPECT_LE(outside, 100);            // 64 measured; 406 with continuity = neighbours
   EXPECT_EQ(profiles[0].file_name, "img0002.jpg");
   EXPECT_EQ(profiles[9].file_name, "img0086.jpg");
   uint64_t rows = 0;
@@ -573,9 +573,9 @@ TEST(StripeToScan, RealKheraImagesEndToEndWithTheShippedConfig) {
 // neighbours, on the same real images: under neighbours the red hose reel at the top of img0086
 // (rows 12-35 over columns 528-557, brighter in red-green than the stripe there) takes 29 of those
 // columns from the stripe, and the columns of img0040 where the blocks hide the stripe (150-200)
-// each give a point from whatever is brightest there; the path takes 7 reel columns (550-556,
-// where the stripe is wide and the reel not) and leaves most occluded columns empty, counted as
-// unsupported. docs/stripe.md, "Real images".
+// each give a point from whatever is brightest there; the path takes 9 reel points (mostly columns
+// 550-556, where the stripe is wide and the reel not) and leaves most occluded columns empty,
+// counted as unsupported. docs/stripe.md, "Real images".
 TEST(StripeToScan, RealKheraImagesPathContinuityDropsTheReelAndTheOccludedColumns) {
   const std::string dir = std::string(CIVNAV_DATA_DIR) + "/stripe/khera";
   if (!std::ifstream(dir + "/calib_transcribed.yaml")) {
@@ -629,7 +629,7 @@ TEST(StripeToScan, RealKheraImagesPathContinuityDropsTheReelAndTheOccludedColumn
       "path %d\n",
       neighbours.reel, path.reel, neighbours.occluded, path.occluded);
   EXPECT_GE(neighbours.reel, 20);
-  EXPECT_LE(path.reel, 10);  // 7: columns 550-556, where the stripe is wide and the reel not
+  EXPECT_LE(path.reel, 10);  // 9 measured: mostly columns 550-556, where the stripe is wide
   EXPECT_GE(neighbours.occluded, 45);
   EXPECT_LE(path.occluded, 15);
   EXPECT_NE(out.find("unsupported_columns="), std::string::npos) << out;
