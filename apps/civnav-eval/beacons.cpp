@@ -22,7 +22,7 @@
 #include "civnav/eval/planar.h"
 #include "civnav/eval/result_files.h"
 #include "civnav/plot/plot.h"
-#include "civnav/runtime/validate.h"
+#include "decode.h"
 
 namespace civnav::evalapp {
 
@@ -30,11 +30,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using eval::PlanarEstimate;
-
-template <class T>
-bool Decode(const lcm::LogEvent* ev, T* msg) {
-  return msg->decode(ev->data, 0, ev->datalen) == ev->datalen && runtime::Validate(*msg).empty();
-}
 
 std::vector<PlanarEstimate> FromMap(const beacon_map_t& m) {
   std::vector<PlanarEstimate> out;

@@ -17,7 +17,7 @@
 #include "civnav/core/csv.h"
 #include "civnav/eval/corners.h"
 #include "civnav/plot/plot.h"
-#include "civnav/runtime/validate.h"
+#include "decode.h"
 
 namespace civnav::evalapp {
 
@@ -51,7 +51,7 @@ std::map<int64_t, std::vector<EvalCorner>> ReadCorners(const std::string& path,
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
     if (ev->channel != channel) continue;
     corner_list_t m;
-    if (m.decode(ev->data, 0, ev->datalen) != ev->datalen || !runtime::Validate(m).empty()) {
+    if (!Decode(ev, &m)) {
       ++*bad;
       continue;
     }

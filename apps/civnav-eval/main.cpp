@@ -37,6 +37,7 @@
 #include "civnav/plot/plot.h"
 #include "civnav/runtime/program.h"
 #include "corners.h"
+#include "decode.h"
 #include "stripes.h"
 
 namespace {
@@ -104,11 +105,7 @@ struct Logs {
   std::map<Key, Estimate> solve, ekf, chain;
 };
 
-template <class T>
-bool Decode(const lcm::LogEvent* ev, T* msg) {
-  return msg->decode(ev->data, 0, ev->datalen) == ev->datalen &&
-         civnav::runtime::Validate(*msg).empty();
-}
+using civnav::evalapp::Decode;
 
 void Read(const std::string& path, bool truth, const Channels& ch, Logs* logs, uint64_t* bad) {
   lcm::LogFile log(path, "r");

@@ -19,7 +19,7 @@
 #include "civnav/core/csv.h"
 #include "civnav/eval/stripes.h"
 #include "civnav/plot/plot.h"
-#include "civnav/runtime/validate.h"
+#include "decode.h"
 
 namespace civnav::evalapp {
 
@@ -36,7 +36,7 @@ std::map<int64_t, range_profile_t> ReadProfiles(const std::string& path, const s
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
     if (ev->channel != channel) continue;
     range_profile_t m;
-    if (m.decode(ev->data, 0, ev->datalen) != ev->datalen || !runtime::Validate(m).empty()) {
+    if (!Decode(ev, &m)) {
       ++*bad;
       continue;
     }
