@@ -5,6 +5,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "civnav/core/planar_fit.h"
 #include "civnav/eval/scoring.h"
 
 namespace civnav::eval {
@@ -15,45 +16,15 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool Finite(const PlanarEstimate& e) { return std::isfinite(e.x) && std::isfinite(e.y); }
 
-// Centroids and the cross terms of the centred pairs: C = sum p.q, S = sum p x q, and sum |p|^2.
-struct Moments {
-  Point2 pc, qc;
-  double c = 0, s = 0, pp = 0;
-};
-
-Moments MomentsOf(const std::vector<Point2>& p, const std::vector<Point2>& q) {
+core::PlanarFit PairsOf(const std::vector<Point2>& p, const std::vector<Point2>& q) {
   if (p.size() != q.size()) throw std::invalid_argument("Fit2D: estimate and truth sizes differ");
-  Moments m;
-  const size_t n = p.size();
-  if (n == 0) return m;
-  for (size_t i = 0; i < n; ++i) {
-    m.pc.x += p[i].x;
-    m.pc.y += p[i].y;
-    m.qc.x += q[i].x;
-    m.qc.y += q[i].y;
-  }
-  const double dn = static_cast<double>(n);
-  m.pc = {m.pc.x / dn, m.pc.y / dn};
-  m.qc = {m.qc.x / dn, m.qc.y / dn};
-  for (size_t i = 0; i < n; ++i) {
-    const double px = p[i].x - m.pc.x, py = p[i].y - m.pc.y;
-    const double qx = q[i].x - m.qc.x, qy = q[i].y - m.qc.y;
-    m.c += px * qx + py * qy;
-    m.s += px * qy - py * qx;
-    m.pp += px * px + py * py;
-  }
-  return m;
+  core::PlanarFit fit;
+  for (size_t i = 0; i < p.size(); ++i) fit.Add(p[i].x, p[i].y, q[i].x, q[i].y);
+  return fit;
 }
 
-Fit2D FitFrom(const Moments& m, double scale) {
-  Fit2D f;
-  f.theta = (m.c == 0 && m.s == 0) ? 0.0 : std::atan2(m.s, m.c);
-  f.scale = scale;
-  const double c = std::cos(f.theta), s = std::sin(f.theta);
-  f.tx = m.qc.x - scale * (c * m.pc.x - s * m.pc.y);
-  f.ty = m.qc.y - scale * (s * m.pc.x + c * m.pc.y);
-  return f;
-}
+Fit2D FromPlanar(const core::PlanarTransform& t) { return {t.theta, t.scale, t.tx, t.ty}; }
+core::PlanarTransform ToPlanar(const Fit2D& f) { return {f.theta, f.scale, f.tx, f.ty}; }
 
 std::vector<Point2> Points(const std::vector<Matched>& v, bool truth) {
   std::vector<Point2> out;
@@ -106,8 +77,9 @@ bool PlanarEstimate::HasCovariance() const {
 }
 
 Point2 Fit2D::Apply(const Point2& p) const {
-  const double c = std::cos(theta), s = std::sin(theta);
-  return {scale * (c * p.x - s * p.y) + tx, scale * (s * p.x + c * p.y) + ty};
+  Point2 out;
+  ToPlanar(*this).Apply(p.x, p.y, &out.x, &out.y);
+  return out;
 }
 
 PlanarEstimate Fit2D::Apply(const PlanarEstimate& e) const {
@@ -116,24 +88,16 @@ PlanarEstimate Fit2D::Apply(const PlanarEstimate& e) const {
   out.x = p.x;
   out.y = p.y;
   out.theta = std::remainder(e.theta + theta, 2 * M_PI);
-  // scale^2 R C R^T.
-  const double c = std::cos(theta), s = std::sin(theta), k = scale * scale;
-  const double a = e.sxx, b = e.sxy, d = e.syy;
-  out.sxx = k * (c * c * a - 2 * c * s * b + s * s * d);
-  out.sxy = k * (c * s * (a - d) + (c * c - s * s) * b);
-  out.syy = k * (s * s * a + 2 * c * s * b + c * c * d);
+  ToPlanar(*this).Transform(&out.sxx, &out.sxy, &out.syy);
   return out;
 }
 
 Fit2D FitRigid2D(const std::vector<Point2>& estimate, const std::vector<Point2>& truth) {
-  return FitFrom(MomentsOf(estimate, truth), 1.0);
+  return FromPlanar(PairsOf(estimate, truth).Rigid());
 }
 
 Fit2D FitSimilarity2D(const std::vector<Point2>& estimate, const std::vector<Point2>& truth) {
-  const Moments m = MomentsOf(estimate, truth);
-  // Umeyama: scale = trace(D S) / sigma_p^2; in 2D the singular values' sum is |(C, S)|.
-  const double scale = m.pp > 0 ? std::hypot(m.c, m.s) / m.pp : 1.0;
-  return FitFrom(m, scale > 0 ? scale : 1.0);
+  return FromPlanar(PairsOf(estimate, truth).Similarity());
 }
 
 ErrorSummary Summarize(std::vector<double> errors) {
