@@ -142,23 +142,27 @@ class BeaconSlam::Particles
   }
 
  private:
-  void Predict(const mrpt::poses::CPose2D& inc) {
+  void Predict(const mrpt::poses::CPose2D& inc) { Predict(inc.x(), inc.y(), inc.phi()); }
+
+ public:
+  /// The motion step of every particle: a sample of the odometry increment (robot frame) with
+  /// the particle's heading bias, appended to its path. Weights do not change.
+  void Predict(double dx, double dy, double dtheta) {
     const MotionNoise& m = settings.motion;
-    const double ds = std::hypot(inc.x(), inc.y());
+    const double ds = std::hypot(dx, dy);
     const double s_xy = m.sigma_xy_m + m.sigma_xy_per_m * ds;
     const double s_th =
-        m.sigma_theta_rad + m.sigma_theta_per_rad * std::fabs(inc.phi()) + m.sigma_theta_per_m * ds;
+        m.sigma_theta_rad + m.sigma_theta_per_rad * std::fabs(dtheta) + m.sigma_theta_per_m * ds;
     const double walk = settings.heading_bias.walk_sigma_rad_per_m * std::sqrt(ds);
     for (auto& part : m_particles) {
       ParticleState& p = *part.d;
-      const double dth = inc.phi() + Normal(s_th) + p.heading_bias * ds;
-      p.pose = Compose(p.pose, inc.x() + Normal(s_xy), inc.y() + Normal(s_xy), dth);
+      const double dth = dtheta + Normal(s_th) + p.heading_bias * ds;
+      p.pose = Compose(p.pose, dx + Normal(s_xy), dy + Normal(s_xy), dth);
       p.heading_bias += Normal(walk);
       store.Append(p.path, p.pose);
     }
   }
 
- public:
   /// Seeds `job`'s beacon in particle `p` (index `particle`) from its odometry-frame hypotheses.
   void Seed(ParticleState& p, size_t particle, const RangeJob& job) {
     const int k =
@@ -410,13 +414,17 @@ bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
   ++counters_.odometry;
   odom_ = Compose(odom_, dx, dy, dtheta);
   path_utime_.push_back(utime);
-  mrpt::obs::CActionCollection actions;
-  mrpt::obs::CActionRobotMovement2D move;
-  move.rawOdometryIncrementReading = mrpt::poses::CPose2D(dx, dy, dtheta);
-  move.estimationMethod = mrpt::obs::CActionRobotMovement2D::emOdometry;
-  actions.insert(move);
+  // A step with an action and no observation, without MRPT's CParticleFilter::executeOn: the
+  // weights do not change, so its normalisation is a no-op (the last observation step left the
+  // largest log weight at 0) and its ESS is the last one, which either triggered resampling then
+  // (leaving equal weights) or was above the threshold; executeOn would resample nothing here.
+  // What it would cost is two passes of exp over the weights for its statistics.
   particles_->jobs.clear();
-  Step(&actions, nullptr);
+  particles_->Predict(dx, dy, dtheta);
+  ++counters_.steps;
+  if (particles_->store.CollectDue()) {
+    particles_->store.Collect(particles_->Maps(), particles_->Paths());
+  }
   return true;
 }
 
@@ -516,23 +524,33 @@ void BeaconSlam::Step(const void* action, const void* observation) {
   filter_->pf.executeOn(*particles_, static_cast<const mrpt::obs::CActionCollection*>(action),
                         static_cast<const mrpt::obs::CSensoryFrame*>(observation), &stats);
   last_ess_ = stats.ESS_beforeResample;
+  ++weights_epoch_;
   ++counters_.steps;
   if (particles_->store.CollectDue()) {
     particles_->store.Collect(particles_->Maps(), particles_->Paths());
   }
 }
 
-std::vector<double> BeaconSlam::Weights() const {
-  std::vector<double> log_w, w;
-  for (const auto& p : particles_->m_particles) log_w.push_back(p.log_w);
-  mrpt::bayes::CParticleFilterCapable::log2linearWeights(log_w, w);
-  return w;
+const BeaconSlam::WeightCache& BeaconSlam::CachedWeights() const {
+  WeightCache& c = weight_cache_;
+  if (c.epoch != weights_epoch_) {
+    std::vector<double> log_w;
+    log_w.reserve(particles_->m_particles.size());
+    for (const auto& p : particles_->m_particles) log_w.push_back(p.log_w);
+    mrpt::bayes::CParticleFilterCapable::log2linearWeights(log_w, c.w);
+    c.best = particles_->Best();
+    c.epoch = weights_epoch_;
+  }
+  return c;
 }
+
+std::vector<double> BeaconSlam::Weights() const { return CachedWeights().w; }
 
 std::vector<BeaconEstimate> BeaconSlam::Map() const {
   const auto& ps = particles_->m_particles;
-  const size_t best = particles_->Best();
-  const std::vector<double> w = Weights();
+  const WeightCache& cache = CachedWeights();
+  const size_t best = cache.best;
+  const std::vector<double>& w = cache.w;
   std::vector<BeaconEstimate> out;
   for (size_t index = 0; index < tracks_.size(); ++index) {
     const Track& t = *tracks_[index];
@@ -566,14 +584,14 @@ std::vector<BeaconEstimate> BeaconSlam::Map() const {
 }
 
 std::vector<Pose2> BeaconSlam::BestPath() const {
-  return particles_->store.Poses(particles_->m_particles[particles_->Best()].d->path);
+  return particles_->store.Poses(particles_->m_particles[CachedWeights().best].d->path);
 }
 
-Pose2 BeaconSlam::BestPose() const { return particles_->m_particles[particles_->Best()].d->pose; }
+Pose2 BeaconSlam::BestPose() const { return particles_->m_particles[CachedWeights().best].d->pose; }
 
 std::array<double, 9> BeaconSlam::PoseCovariance() const {
   const Pose2 best = BestPose();
-  const std::vector<double> w = Weights();
+  const std::vector<double>& w = CachedWeights().w;
   std::array<double, 9> c{};
   for (size_t i = 0; i < w.size(); ++i) {
     const Pose2& p = particles_->m_particles[i].d->pose;
@@ -587,7 +605,7 @@ std::array<double, 9> BeaconSlam::PoseCovariance() const {
 }
 
 RangeCalibration BeaconSlam::MeanCalibration() const {
-  const std::vector<double> w = Weights();
+  const std::vector<double>& w = CachedWeights().w;
   RangeCalibration c{0.0, 0.0};
   for (size_t i = 0; i < w.size(); ++i) {
     c.scale += w[i] * particles_->m_particles[i].d->cal.scale;
@@ -597,7 +615,7 @@ RangeCalibration BeaconSlam::MeanCalibration() const {
 }
 
 double BeaconSlam::MeanHeadingBias() const {
-  const std::vector<double> w = Weights();
+  const std::vector<double>& w = CachedWeights().w;
   double b = 0.0;
   for (size_t i = 0; i < w.size(); ++i) b += w[i] * particles_->m_particles[i].d->heading_bias;
   return b;

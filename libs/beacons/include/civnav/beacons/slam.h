@@ -123,6 +123,16 @@ class BeaconSlam {
   Pose2 odom_;  ///< dead-reckoned pose from the raw increments (map frame at start)
   std::vector<int64_t> path_utime_;
   double last_ess_ = 1.0;
+  /// The normalised linear weights and the best particle, cached: they change only on steps
+  /// with an observation (resampling included), which bump weights_epoch_.
+  struct WeightCache {
+    uint64_t epoch = UINT64_MAX;
+    std::vector<double> w;
+    size_t best = 0;
+  };
+  uint64_t weights_epoch_ = 0;
+  mutable WeightCache weight_cache_;
+  const WeightCache& CachedWeights() const;
   uint32_t shared_token_ = 0;  ///< owner of the nodes AddKnownBeacon writes for every particle
 
   uint32_t IndexOf(int32_t id, bool create);
