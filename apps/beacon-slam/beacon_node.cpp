@@ -20,7 +20,9 @@
 #include <civnav/beacon_map_t.hpp>
 #include <civnav/pose2d_t.hpp>
 
+#include "civnav/beacons/ekf_slam.h"
 #include "civnav/beacons/map_file.h"
+#include "civnav/beacons/rbpf_reference.h"
 #include "civnav/beacons/settings.h"
 #include "civnav/core/csv.h"
 #include "civnav/eval/path_plot.h"
@@ -61,20 +63,31 @@ double Median(std::vector<double> v) {
   return v[h];
 }
 
+std::array<double, 9> Covariance(const odometry_t& m) {
+  std::array<double, 9> c{};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) c[3 * i + j] = m.covariance[i][j];
+  }
+  return c;
+}
+
 bool Placed(const beacons::BeaconEstimate& e) {
   return e.state != beacons::BeaconState::kGathering;
 }
 
 BeaconSlamNode::Mode ReadMode(const Config& c) {
-  const std::string m = c.GetChoiceOr("map", "mode", "slam", {"slam", "localize", "toa"});
+  const std::string m =
+      c.GetChoiceOr("map", "mode", "slam", {"slam", "localize", "toa", "ekf", "rbpf"});
   return m == "localize" ? BeaconSlamNode::Mode::kLocalize
          : m == "toa"    ? BeaconSlamNode::Mode::kToa
+         : m == "ekf"    ? BeaconSlamNode::Mode::kEkf
+         : m == "rbpf"   ? BeaconSlamNode::Mode::kRbpf
                          : BeaconSlamNode::Mode::kSlam;
 }
 
 beacons::BeaconSlamSettings SlamSettings(const Config& c, BeaconSlamNode::Mode mode) {
   beacons::BeaconSlamSettings s = beacons::LoadBeaconSlamSettings(c);
-  if (mode != BeaconSlamNode::Mode::kSlam) {
+  if (mode == BeaconSlamNode::Mode::kLocalize || mode == BeaconSlamNode::Mode::kToa) {
     // The map is fixed: ranges to IDs not in it are counted (unknown_beacon), whatever
     // [map] new_beacons says (so the shipped config serves with --mode localize).
     s.new_beacons = false;
@@ -104,7 +117,20 @@ BeaconSlamNode::BeaconSlamNode(const Config& config, const runtime::Options& opt
   }
   const std::string file = config.GetStringOr("map", "file", "");
   const double floor = config.GetDoubleOr("map", "sigma_floor_m", 0.01, pos);
-  if (mode_ == Mode::kSlam) {
+  if (mode_ == Mode::kEkf) {
+    try {
+      baseline_ = std::make_unique<beacons::EkfSlam>(beacons::LoadEkfSlamSettings(config));
+    } catch (const std::invalid_argument& e) {
+      config.Fail("ekf", "gate_chi2", e.what());
+    }
+  } else if (mode_ == Mode::kRbpf) {
+    try {
+      baseline_ = std::make_unique<beacons::RbpfReference>(beacons::LoadRbpfSettings(config));
+    } catch (const std::invalid_argument& e) {
+      config.Fail("rbpf", "mrpt_ini", e.what());
+    }
+  }
+  if (Mapping()) {
     if (!file.empty()) config.Fail("map", "file", "only with mode = localize or toa");
   } else {
     std::map<int32_t, beacons::KnownBeacon> known;
@@ -210,7 +236,12 @@ void BeaconSlamNode::OnOdometry(runtime::Context& ctx, const odometry_t& msg) {
   if (!started_) {
     {
       const CpuTimer timer(&filter_cpu_s_);
-      slam_.SetInitialPose(beacons::Pose2{msg.x_m, msg.y_m, msg.theta_rad}, msg.utime);
+      const beacons::Pose2 start{msg.x_m, msg.y_m, msg.theta_rad};
+      if (baseline_) {
+        baseline_->SetInitialPose(start, msg.utime, Covariance(msg));
+      } else {
+        slam_.SetInitialPose(start, msg.utime);
+      }
     }
     started_ = true;
     source_ = msg.source;
@@ -221,28 +252,34 @@ void BeaconSlamNode::OnOdometry(runtime::Context& ctx, const odometry_t& msg) {
                     std::to_string(1e-6 * static_cast<double>(msg.utime - last_odometry_utime_)) +
                     " s after the previous one");
     }
-    const beacons::Counters before = slam_.counters();
+    const beacons::Counters before = Counts();
     bool ok = false;
     {
       const CpuTimer timer(&filter_cpu_s_);
-      ok = slam_.Odometry(msg.utime, msg.dx_m, msg.dy_m, msg.dtheta_rad);
+      ok = baseline_
+               ? baseline_->Odometry(msg.utime, msg.dx_m, msg.dy_m, msg.dtheta_rad, Covariance(msg))
+               : slam_.Odometry(msg.utime, msg.dx_m, msg.dy_m, msg.dtheta_rad);
     }
     if (!ok) {
       const std::string detail = "odometry utime " + std::to_string(msg.utime) + ": increment (" +
                                  std::to_string(msg.dx_m) + ", " + std::to_string(msg.dy_m) + ", " +
                                  std::to_string(msg.dtheta_rad) + ")";
-      ctx.Reject(slam_.counters().odometry_jump > before.odometry_jump ? "odometry_jump"
-                                                                       : "nonfinite_odometry",
-                 detail);
+      ctx.Reject(
+          Counts().odometry_jump > before.odometry_jump ? "odometry_jump" : "nonfinite_odometry",
+          detail);
       return;
     }
-    if (slam_.counters().resamplings > before.resamplings) {
-      ctx.SetSummaryField("resamplings", std::to_string(slam_.counters().resamplings));
+    if (Counts().resamplings > before.resamplings) {
+      ctx.SetSummaryField("resamplings", std::to_string(Counts().resamplings));
     }
   }
   last_odometry_utime_ = msg.utime;
   last_utime_ = msg.utime;
-  PublishPose(ctx, msg.utime, slam_.BestPose(), slam_.PoseCovariance());
+  if (baseline_) {
+    PublishPose(ctx, msg.utime, baseline_->BestPose(), baseline_->PoseCovariance());
+  } else {
+    PublishPose(ctx, msg.utime, slam_.BestPose(), slam_.PoseCovariance());
+  }
 }
 
 void BeaconSlamNode::PublishPose(runtime::Context& ctx, int64_t utime, const beacons::Pose2& p,
@@ -277,13 +314,21 @@ void BeaconSlamNode::OnRanges(runtime::Context& ctx, const beacon_ranges_t& msg)
   }
   readings_.clear();
   for (const beacon_range_t& r : msg.ranges) readings_.push_back({r.beacon_id, r.range_m});
-  const beacons::Counters before = slam_.counters();
+  const beacons::Counters before = Counts();
   int used = 0;
   {
     const CpuTimer timer(&filter_cpu_s_);
-    used = slam_.Ranges(msg.utime, readings_);
+    if (baseline_) {
+      double sigma = 0.0;  // the radio's stated noise: the largest of the message
+      for (const beacon_range_t& r : msg.ranges) {
+        if (std::isfinite(r.sigma_m)) sigma = std::max(sigma, r.sigma_m);
+      }
+      used = baseline_->Ranges(msg.utime, readings_, sigma);
+    } else {
+      used = slam_.Ranges(msg.utime, readings_);
+    }
   }
-  const beacons::Counters& after = slam_.counters();
+  const beacons::Counters& after = Counts();
   const std::string at = "ranges utime " + std::to_string(msg.utime);
   const uint64_t unknown = after.unknown_beacon - before.unknown_beacon;
   const uint64_t bad = after.bad_range - before.bad_range;
@@ -306,7 +351,7 @@ void BeaconSlamNode::PublishMap(runtime::Context& ctx, int64_t utime) {
   beacon_map_t out{};
   out.utime = utime;
   out.source = "beacon-slam";
-  for (const beacons::BeaconEstimate& e : slam_.Map()) {
+  for (const beacons::BeaconEstimate& e : MapNow()) {
     if (e.state == beacons::BeaconState::kGathering) continue;  // no position yet
     beacon_t b{};
     b.id = e.id;
@@ -325,7 +370,7 @@ void BeaconSlamNode::PublishMap(runtime::Context& ctx, int64_t utime) {
 std::vector<beacons::KnownBeacon> BeaconSlamNode::CurrentMap() const {
   if (mode_ == Mode::kToa) return known_;
   std::vector<beacons::KnownBeacon> out;
-  for (const beacons::BeaconEstimate& e : slam_.Map()) {
+  for (const beacons::BeaconEstimate& e : MapNow()) {
     if (Placed(e)) out.push_back({e.id, e.x, e.y, e.sxx, e.sxy, e.syy});
   }
   return out;
@@ -333,9 +378,21 @@ std::vector<beacons::KnownBeacon> BeaconSlamNode::CurrentMap() const {
 
 beacons::RangeCalibration BeaconSlamNode::CurrentCalibration() const {
   if (mode_ == Mode::kToa) return beacons::RangeCalibration{};
-  beacons::RangeCalibration c = slam_.MeanCalibration();
+  beacons::RangeCalibration c = baseline_ ? baseline_->MeanCalibration() : slam_.MeanCalibration();
   c.s_ss = c.s_sb = c.s_bb = 0.0;
   return c;
+}
+
+const beacons::Counters& BeaconSlamNode::Counts() const {
+  return baseline_ ? baseline_->counters() : slam_.counters();
+}
+
+std::vector<beacons::BeaconEstimate> BeaconSlamNode::MapNow() const {
+  return baseline_ ? baseline_->Map() : slam_.Map();
+}
+
+bool BeaconSlamNode::Mapping() const {
+  return mode_ == Mode::kSlam || mode_ == Mode::kEkf || mode_ == Mode::kRbpf;
 }
 
 void BeaconSlamNode::OnTagRanges(runtime::Context& ctx, const beacon_ranges_t& msg) {
@@ -345,7 +402,7 @@ void BeaconSlamNode::OnTagRanges(runtime::Context& ctx, const beacon_ranges_t& m
   const std::string at =
       "tag " + std::to_string(msg.tag_id) + " ranges utime " + std::to_string(msg.utime);
   // The live map: refreshed whenever the filter used a range since the last tag epoch.
-  const uint64_t version = mode_ == Mode::kToa ? 0 : slam_.counters().ranges;
+  const uint64_t version = mode_ == Mode::kToa ? 0 : Counts().ranges;
   if (!live_tags_ || version != live_map_version_) {
     const std::vector<beacons::KnownBeacon> map = CurrentMap();
     if (map.empty()) {
@@ -482,13 +539,22 @@ void BeaconSlamNode::Finish(runtime::Context& ctx) {
     r.times = toa_times_;
     ctx.SetSummaryField("toa_fixes", std::to_string(toa_path_.size()));
     ctx.SetSummaryField("toa_failed", std::to_string(toa_failed_));
+  } else if (baseline_) {
+    {
+      const CpuTimer timer(&filter_cpu_s_);
+      baseline_->Finish();
+    }
+    r.map = baseline_->Map();
+    r.path = baseline_->BestPath();
+    r.times = baseline_->PathTimes();
+    for (const auto& [key, n] : baseline_->Extra()) ctx.SetSummaryField(key, std::to_string(n));
   } else {
     r.map = slam_.Map();
     r.path = slam_.BestPath();
     r.times = slam_.PathTimes();
   }
   // Tied to the site: the rigid SE(2) fit of the map's beacons onto the surveyed ones (slam).
-  if (mode_ == Mode::kSlam && !survey_.empty()) {
+  if (Mapping() && !survey_.empty()) {
     std::vector<std::pair<double, double>> from, to;
     for (const auto& [id, xy] : survey_) {
       for (const beacons::BeaconEstimate& e : r.map) {
@@ -543,11 +609,13 @@ void BeaconSlamNode::Finish(runtime::Context& ctx) {
     ctx.SetSummaryField("tag_latency_max_ms",
                         *std::max_element(tag_latency_ms_.begin(), tag_latency_ms_.end()));
   }
-  const beacons::Counters& c = slam_.counters();
+  const beacons::Counters& c = Counts();
   size_t placed = 0;
   for (const auto& e : r.map) placed += Placed(e) ? 1 : 0;
   ctx.SetSummaryField("mode", mode_ == Mode::kSlam       ? "slam"
                               : mode_ == Mode::kLocalize ? "localize"
+                              : mode_ == Mode::kEkf      ? "ekf"
+                              : mode_ == Mode::kRbpf     ? "rbpf"
                                                          : "toa");
   ctx.SetSummaryField("beacons", std::to_string(placed));
   ctx.SetSummaryField("beacons_gathering", std::to_string(r.map.size() - placed));
@@ -556,9 +624,10 @@ void BeaconSlamNode::Finish(runtime::Context& ctx) {
   ctx.SetSummaryField("resamplings", std::to_string(c.resamplings));
   ctx.SetSummaryField("weight_resets", std::to_string(c.weight_resets));
   ctx.SetSummaryField("outlier_pairs", std::to_string(c.outliers));
-  ctx.SetSummaryField("particles", std::to_string(slam_.ParticleCount()));
+  ctx.SetSummaryField(
+      "particles", std::to_string(baseline_ ? baseline_->ParticleCount() : slam_.ParticleCount()));
   if (mode_ != Mode::kToa) {
-    const beacons::RangeCalibration cal = slam_.MeanCalibration();
+    const beacons::RangeCalibration cal = CurrentCalibration();
     ctx.SetSummaryField("range_scale", cal.scale);
     ctx.SetSummaryField("range_bias_m", cal.bias_m);
   }

@@ -12,6 +12,7 @@
 #include <civnav/odometry_t.hpp>
 
 #include "civnav/beacons/align.h"
+#include "civnav/beacons/baseline.h"
 #include "civnav/beacons/slam.h"
 #include "civnav/beacons/tags.h"
 #include "civnav/eval/planar.h"
@@ -32,7 +33,9 @@ namespace civnav::apps {
 // [map] mode: `slam` (FastSLAM; [survey] beacons, when given, tie the final map and path to the
 // site by a rigid SE(2) fit), `localize` (the beacons of [map] file and [survey] fixed, the robot
 // localized only) or `toa` (the conventional baseline: the robot by trilateration on those
-// beacons, no filter).
+// beacons, no filter), and the SLAM baselines on the same inputs and outputs: `ekf` (EKF-SLAM,
+// civnav::beacons::EkfSlam; [ekf] keys) and `rbpf` (MRPT's CMetricMapBuilderRBPF in-process,
+// civnav::beacons::RbpfReference; [rbpf] mrpt_ini). Their own counters become summary fields.
 //
 // Tags (tag_id != -1): a particle filter per tag (civnav::beacons::TagTracker) on the live map,
 // its estimate published on `tags` with the wall-clock latency from the message's arrival; every
@@ -46,7 +49,7 @@ class BeaconSlamNode : public runtime::Node {
   void Start(runtime::Context& ctx) override;
   void Finish(runtime::Context& ctx) override;
 
-  enum class Mode { kSlam, kLocalize, kToa };
+  enum class Mode { kSlam, kLocalize, kToa, kEkf, kRbpf };
 
  private:
   struct TagEpoch {
@@ -77,10 +80,16 @@ class BeaconSlamNode : public runtime::Node {
   /// The placed beacons of the current map (slam, localize) or the known ones (toa).
   std::vector<beacons::KnownBeacon> CurrentMap() const;
   beacons::RangeCalibration CurrentCalibration() const;
+  /// The SLAM estimator's counters and map: the baseline's when one runs, else BeaconSlam's.
+  const beacons::Counters& Counts() const;
+  std::vector<beacons::BeaconEstimate> MapNow() const;
+  /// slam, ekf, rbpf: the map is built (not given).
+  bool Mapping() const;
   void WriteResults(const Results& r) const;
 
   Mode mode_ = Mode::kSlam;
   beacons::BeaconSlam slam_;
+  std::unique_ptr<beacons::SlamBaseline> baseline_;  // mode ekf or rbpf
   runtime::Options options_;
   int64_t max_gap_us_ = 0;
   bool started_ = false;

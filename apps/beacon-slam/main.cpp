@@ -14,7 +14,10 @@ int main(int argc, char** argv) {
       "(its integrated pose). [map] mode = localize localizes the robot on a saved map ([map] "
       "file:\n"
       "beacons.mrpt or beacons.csv, and/or [survey] beacons), beacons fixed; mode = toa is the\n"
-      "conventional baseline (the robot by ToA trilateration on those beacons). [survey] beacons\n"
+      "conventional baseline (the robot by ToA trilateration on those beacons); mode = ekf is\n"
+      "EKF-SLAM ([ekf] gate_chi2, max_beacons) and mode = rbpf MRPT's CMetricMapBuilderRBPF\n"
+      "in-process ([rbpf] mrpt_ini: an MRPT rbpf-slam ini), both on the same inputs and with the\n"
+      "same outputs as FastSLAM. [survey] beacons\n"
       "tie a SLAM map and path to the site (rigid SE(2) fit at the end). People's tags (tag_id >=\n"
       "0): a particle filter per tag on the live map, published as they range; at the end re-run\n"
       "on the finished map for tags.csv, with ToA trilateration beside it.\n"
@@ -39,7 +42,9 @@ int main(int argc, char** argv) {
       true,
       {{"--seed", "N", "random seed of the particle filter", "particles", "seed"},
        {"--particles", "N", "particle count", "particles", "count"},
-       {"--mode", "slam|localize|toa", "what to estimate ([map] mode)", "map", "mode"},
+       {"--mode", "slam|localize|toa|ekf|rbpf", "what to estimate ([map] mode)", "map", "mode"},
+       {"--mrpt-ini", "FILE", "mode rbpf: MRPT's RBPF-SLAM settings ([rbpf] mrpt_ini)", "rbpf",
+        "mrpt_ini"},
        {"--map", "FILE", "a saved map for localize/toa: beacons.mrpt or beacons.csv", "map",
         "file"}}};
   return civnav::runtime::Main(

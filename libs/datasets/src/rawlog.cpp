@@ -213,6 +213,26 @@ Writer::~Writer() {
   }
 }
 
+bool FitGaussianOdometryModel(const Pose2& increment, const std::array<double, 9>& covariance,
+                              double* min_std_xy, double* min_std_phi) {
+  bool has_covariance = false;
+  for (double v : covariance) has_covariance |= v != 0;
+  if (!has_covariance) return false;
+  // MRPT's Gaussian model with a1..a4 = 0 gives C = J diag(s_xy^2, s_xy^2, s_phi^2) J^T, with
+  // J = [H, j; 0 1], H the rotation by dphi/2 and j = d(x, y)/d(phi) (as computeFromOdometry);
+  // s_phi^2 = C_phiphi, and s_xy^2 from the trace of the x-y block less s_phi^2 |j|^2.
+  const double half = 0.5 * increment.theta_rad;
+  const double c = std::cos(half), s = std::sin(half);
+  const double jx = -s * increment.x_m - c * increment.y_m;
+  const double jy = c * increment.x_m - s * increment.y_m;
+  const double var_phi = std::max(0.0, covariance[8]);
+  const double var_xy =
+      std::max(0.0, 0.5 * (covariance[0] + covariance[4] - var_phi * (jx * jx + jy * jy)));
+  *min_std_xy = std::sqrt(var_xy);
+  *min_std_phi = std::sqrt(var_phi);
+  return true;
+}
+
 void Writer::AddOdometry(int64_t utime, const Pose2& increment,
                          const std::array<double, 9>& covariance) {
   if (impl_->closed) throw std::logic_error("rawlog::Writer: AddOdometry after Close");
@@ -220,24 +240,13 @@ void Writer::AddOdometry(int64_t utime, const Pose2& increment,
   mrpt::obs::CActionRobotMovement2D m;
   const mrpt::poses::CPose2D mean(increment.x_m, increment.y_m, increment.theta_rad);
   mrpt::obs::CActionRobotMovement2D::TMotionModelOptions model;  // MRPT's defaults
-  bool has_covariance = false;
-  for (double v : covariance) has_covariance |= v != 0;
-  if (has_covariance) {
-    // MRPT's Gaussian model with a1..a4 = 0 gives C = J diag(s_xy^2, s_xy^2, s_phi^2) J^T, with
-    // J = [H, j; 0 1], H the rotation by dphi/2 and j = d(x, y)/d(phi) (as computeFromOdometry);
-    // s_phi^2 = C_phiphi, and s_xy^2 from the trace of the x-y block less s_phi^2 |j|^2.
-    const double half = 0.5 * increment.theta_rad;
-    const double c = std::cos(half), s = std::sin(half);
-    const double jx = -s * increment.x_m - c * increment.y_m;
-    const double jy = c * increment.x_m - s * increment.y_m;
-    const double var_phi = std::max(0.0, covariance[8]);
-    const double var_xy =
-        std::max(0.0, 0.5 * (covariance[0] + covariance[4] - var_phi * (jx * jx + jy * jy)));
+  double std_xy = 0, std_phi = 0;
+  if (FitGaussianOdometryModel(increment, covariance, &std_xy, &std_phi)) {
     model.modelSelection = mrpt::obs::CActionRobotMovement2D::mmGaussian;
     model.gaussianModel.a1 = model.gaussianModel.a2 = 0;
     model.gaussianModel.a3 = model.gaussianModel.a4 = 0;
-    model.gaussianModel.minStdXY = std::sqrt(var_xy);
-    model.gaussianModel.minStdPHI = std::sqrt(var_phi);
+    model.gaussianModel.minStdXY = std_xy;
+    model.gaussianModel.minStdPHI = std_phi;
   }
   // Always emOdometry: rbpf-slam treats other estimation methods differently (measured: MRPT's
   // RO-SLAM demo stored as emScan2DMatching gave 20x the beacon error).

@@ -89,6 +89,12 @@ std::vector<TruthBeacon> ReadBeaconTruth(const std::string& path, std::vector<Is
 int64_t MrptTicksToUtime(int64_t ticks);
 int64_t UtimeToMrptTicks(int64_t utime);
 
+/// MRPT's Gaussian odometry motion model with a1..a4 = 0 fitted to an increment's covariance
+/// (row-major, dx dy dtheta), as Writer stores it: *min_std_phi = sqrt(C_phiphi), *min_std_xy from
+/// the trace of the x-y block. False (nothing set) when the covariance is all zero (not given).
+bool FitGaussianOdometryModel(const Pose2& increment, const std::array<double, 9>& covariance,
+                              double* min_std_xy, double* min_std_phi);
+
 /// Writes an action/sensory-frame rawlog (gzip-compressed when the name ends in ".gz", plain
 /// otherwise, as MRPT's tools read both): each odometry increment becomes a
 /// CActionRobotMovement2D in its own action collection, followed by a sensory frame with the
