@@ -60,3 +60,8 @@ civnav_add_program_test(stripes_programs_test SOURCES stripes_programs_test.cpp
 # hand-written truth and result files with known errors.
 civnav_add_program_test(beacon_eval_programs_test SOURCES beacon_eval_test.cpp
   DEPS civnav::core civnav::lcmtypes)
+
+# beacon-slam's baselines ([map] mode = ekf, rbpf) on MRPT's RO-SLAM demo (when installed) and
+# on bad input the test writes.
+civnav_add_program_test(beacon_baselines_programs_test SOURCES beacon_baselines_test.cpp
+  DEPS civnav::runtime civnav::lcmtypes mrpt::maps mrpt::io)
