@@ -328,6 +328,7 @@ void BeaconSlamNode::OnRanges(runtime::Context& ctx, const beacon_ranges_t& msg)
       used = slam_.Ranges(msg.utime, readings_);
     }
   }
+  CountFailures(ctx, msg.utime);
   const beacons::Counters& after = Counts();
   const std::string at = "ranges utime " + std::to_string(msg.utime);
   const uint64_t unknown = after.unknown_beacon - before.unknown_beacon;
@@ -389,6 +390,14 @@ const beacons::Counters& BeaconSlamNode::Counts() const {
 
 std::vector<beacons::BeaconEstimate> BeaconSlamNode::MapNow() const {
   return baseline_ ? baseline_->Map() : slam_.Map();
+}
+
+void BeaconSlamNode::CountFailures(runtime::Context& ctx, int64_t utime) {
+  if (!baseline_) return;
+  for (; failures_ < baseline_->Failures(); ++failures_) {
+    ctx.Count(baseline_->FailureKind(),
+              "utime " + std::to_string(utime) + ": " + baseline_->LastFailure());
+  }
 }
 
 bool BeaconSlamNode::Mapping() const {
@@ -544,6 +553,7 @@ void BeaconSlamNode::Finish(runtime::Context& ctx) {
       const CpuTimer timer(&filter_cpu_s_);
       baseline_->Finish();
     }
+    CountFailures(ctx, last_utime_);
     r.map = baseline_->Map();
     r.path = baseline_->BestPath();
     r.times = baseline_->PathTimes();

@@ -35,7 +35,9 @@ namespace civnav::apps {
 // localized only) or `toa` (the conventional baseline: the robot by trilateration on those
 // beacons, no filter), and the SLAM baselines on the same inputs and outputs: `ekf` (EKF-SLAM,
 // civnav::beacons::EkfSlam; [ekf] keys) and `rbpf` (MRPT's CMetricMapBuilderRBPF in-process,
-// civnav::beacons::RbpfReference; [rbpf] mrpt_ini). Their own counters become summary fields.
+// civnav::beacons::RbpfReference; [rbpf] mrpt_ini). Their own counters become summary fields; each
+// step they could not complete is counted (`ekf_failed_update`, `rbpf_failed_step`) and the run
+// goes on.
 //
 // Tags (tag_id != -1): a particle filter per tag (civnav::beacons::TagTracker) on the live map,
 // its estimate published on `tags` with the wall-clock latency from the message's arrival; every
@@ -85,11 +87,14 @@ class BeaconSlamNode : public runtime::Node {
   std::vector<beacons::BeaconEstimate> MapNow() const;
   /// slam, ekf, rbpf: the map is built (not given).
   bool Mapping() const;
+  /// Each new failure of the baseline, counted under its kind with its message.
+  void CountFailures(runtime::Context& ctx, int64_t utime);
   void WriteResults(const Results& r) const;
 
   Mode mode_ = Mode::kSlam;
   beacons::BeaconSlam slam_;
   std::unique_ptr<beacons::SlamBaseline> baseline_;  // mode ekf or rbpf
+  uint64_t failures_ = 0;                            // of the baseline, counted so far
   runtime::Options options_;
   int64_t max_gap_us_ = 0;
   bool started_ = false;

@@ -204,6 +204,7 @@ bool EkfSlam::Initialise(Track& t, const BeaconHypothesis& h) {
   Q[(n + 1) * m + n + 1] = B[1][1] + ryy + floor2;
   if (!(std::isfinite(bx) && std::isfinite(by) && AllFinite(Q))) {
     ++failed_;
+    last_failure_ = "beacon initialisation not finite";
     return false;
   }
   x_.push_back(bx);
@@ -220,6 +221,7 @@ bool EkfSlam::Update(size_t k, double z, double sigma) {
   const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
   if (!(r > 1e-9) || !std::isfinite(r)) {
     ++failed_;
+    last_failure_ = "range update: robot on the beacon";
     return false;
   }
   const double scale = x_[kScale], bias = x_[kBias];
@@ -238,6 +240,7 @@ bool EkfSlam::Update(size_t k, double z, double sigma) {
   for (size_t q = 0; q < idx.size(); ++q) S += h[q] * pht_[idx[q]];
   if (!(S > 0.0) || !std::isfinite(S) || !std::isfinite(nu)) {
     ++failed_;
+    last_failure_ = "range update: innovation variance not positive";
     return false;
   }
   if (nu * nu / S > settings_.gate_chi2) {
@@ -265,6 +268,7 @@ bool EkfSlam::Update(size_t k, double z, double sigma) {
     x_.swap(backup_x_);
     P_.swap(backup_P_);
     ++failed_;
+    last_failure_ = "range update: result not finite or a variance negative (undone)";
     return false;
   }
   return true;

@@ -241,7 +241,7 @@ void RbpfReference::Finish() { ProcessPending(); }
 
 std::vector<std::pair<std::string, uint64_t>> RbpfReference::Extra() const {
   return {{"rbpf_failed_steps", failed_},
-          {"rbpf_nonfinite_beacons", nonfinite_beacons_},
+          {"rbpf_nonfinite_beacons", static_cast<uint64_t>(nonfinite_beacons_.size())},
           {"rbpf_path_poses", static_cast<uint64_t>(pf_step_.size())}};
 }
 
@@ -330,7 +330,7 @@ std::vector<BeaconEstimate> RbpfReference::Map() const {
         const double sxx = cov(0, 0), sxy = cov(0, 1), syy = cov(1, 1);
         if (!(std::isfinite(mean.x()) && std::isfinite(mean.y()) && std::isfinite(sxx) &&
               std::isfinite(sxy) && std::isfinite(syy))) {
-          ++nonfinite_beacons_;
+          nonfinite_beacons_.insert(e.id);
           continue;
         }
         e.x = mean.x();

@@ -40,6 +40,11 @@ class SlamBaseline {
   /// Counters of the baseline itself (summary fields), e.g. gated ranges, failed updates.
   virtual std::vector<std::pair<std::string, uint64_t>> Extra() const = 0;
   virtual size_t ParticleCount() const = 0;
+  /// Steps the estimator could not complete (undone or skipped, the run goes on), the kind they
+  /// are counted under, and what the last one said.
+  virtual uint64_t Failures() const = 0;
+  virtual const char* FailureKind() const = 0;
+  virtual std::string LastFailure() const = 0;
 
   /// Every beacon ever ranged, by ID (kGathering: no position yet).
   virtual std::vector<BeaconEstimate> Map() const = 0;

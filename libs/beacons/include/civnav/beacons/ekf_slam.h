@@ -60,6 +60,9 @@ class EkfSlam : public SlamBaseline {
   const Counters& counters() const override { return counters_; }
   std::vector<std::pair<std::string, uint64_t>> Extra() const override;
   size_t ParticleCount() const override { return 1; }
+  uint64_t Failures() const override { return failed_; }
+  const char* FailureKind() const override { return "ekf_failed_update"; }
+  std::string LastFailure() const override { return last_failure_; }
   std::vector<BeaconEstimate> Map() const override;
   std::vector<Pose2> BestPath() const override { return path_; }
   std::vector<int64_t> PathTimes() const override { return times_; }
@@ -92,6 +95,7 @@ class EkfSlam : public SlamBaseline {
   std::vector<Pose2> path_;
   std::vector<int64_t> times_;
   uint64_t gated_ = 0, failed_ = 0;
+  std::string last_failure_;
 };
 
 }  // namespace civnav::beacons

@@ -16,12 +16,14 @@
 // nonfinite_odometry, odometry_jump, nonfinite_range, bad_range), every pair carries an action,
 // and every call into MRPT is inside try/catch: an exception is counted (`rbpf_failed_steps`,
 // the message kept in LastError()) and the run goes on with the next pair. Beacons whose MRPT
-// estimate is not finite are reported as gathering and counted (`rbpf_nonfinite_beacons`).
+// estimate is not finite are reported as gathering and counted (`rbpf_nonfinite_beacons`: how
+// many IDs ever were).
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -61,6 +63,9 @@ class RbpfReference : public SlamBaseline {
   const Counters& counters() const override { return counters_; }
   std::vector<std::pair<std::string, uint64_t>> Extra() const override;
   size_t ParticleCount() const override;
+  uint64_t Failures() const override { return failed_; }
+  const char* FailureKind() const override { return "rbpf_failed_step"; }
+  std::string LastFailure() const override { return last_error_; }
   std::vector<BeaconEstimate> Map() const override;
   std::vector<Pose2> BestPath() const override;
   std::vector<int64_t> PathTimes() const override { return times_; }
@@ -81,7 +86,7 @@ class RbpfReference : public SlamBaseline {
   std::vector<int64_t> times_;   ///< utime per accepted step
   std::vector<size_t> pf_step_;  ///< per pose of MRPT's particle paths: the step it belongs to
   uint64_t failed_ = 0;
-  mutable uint64_t nonfinite_beacons_ = 0;
+  mutable std::set<int32_t> nonfinite_beacons_;  ///< IDs MRPT ever gave a non-finite estimate
   std::string last_error_;
 };
 
