@@ -353,6 +353,7 @@ std::vector<BeaconEstimate> RbpfReference::Map() const {
     // The map as far as it was read.
   }
   std::vector<BeaconEstimate> out;
+  out.reserve(by_id.size());
   for (const auto& [id, e] : by_id) out.push_back(e);
   return out;
 }
