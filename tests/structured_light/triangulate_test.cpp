@@ -89,5 +89,57 @@ TEST(Triangulate, ResolutionGrowsNonlinearlyWithRangeForThePapersGeometry) {
   EXPECT_LT(std::max(q0, qn) / std::min(q0, qn), 2.0);
 }
 
+// The fast path's ray table against the exact undistortion, on the strongly distorted test camera
+// and on one that folds inside the image (k3 large): every tabled ray within the table's stated
+// pixel tolerance (re-distorted), dq/dv and so r within 1e-5 relative of the exact ones, and
+// untabled segments (where the camera folds) refused so that the caller undistorts exactly; the
+// triangulated point within kTolerancePx * r and r within 1e-5 relative (up to 100 m).
+TEST(ColumnRayTable, MatchesTheExactUndistortionWithinItsTolerance) {
+  CameraIntrinsics folding = Distorted();
+  folding.k1 = 0.0;
+  folding.k2 = 0.0;
+  folding.k3 = -0.8;  // folds at r = 0.74: the image corners are beyond it
+  for (const CameraIntrinsics& k : {Distorted(), folding}) {
+    const Camera cam(k);
+    const ColumnRayTable table(cam);
+    const Triangulator t(cam, LaserPlane({0.003, 1, -0.018, -2.65e-02}));
+    EXPECT_GT(table.plain_segments() + table.newton_segments(), 0);
+    EXPECT_LE(table.max_residual_px(), ColumnRayTable::kTolerancePx);
+    int64_t tabled = 0, refused = 0, worse_r = 0;
+    double worst = 0;
+    for (int u = 0; u < k.width; u += 3)
+      for (double v = -0.5; v <= k.height - 0.5; v += 0.37) {
+        Eigen::Vector2d q, dq;
+        Eigen::Matrix2d J;
+        const auto exact = cam.Undistort({double(u), v}, nullptr, &J);
+        if (!table.Ray(u, v, &q, &dq)) {
+          ++refused;
+          continue;
+        }
+        // Where the table answers, the pixel undistorts and the table's ray re-distorts onto it.
+        ASSERT_TRUE(exact) << u << "," << v;
+        ++tabled;
+        worst = std::max(worst, (cam.Distort(q) - Eigen::Vector2d(u, v)).norm());
+        EXPECT_LT((dq - J.col(1)).norm(), 1e-5 * J.col(1).norm()) << u << "," << v;
+        const auto a = t.FromRay({double(u), v}, q, dq), b = t.Triangulate({double(u), v});
+        ASSERT_EQ(a.has_value(), b.has_value());
+        // Near the plane's horizon r amplifies any ray error (1.5e-5 at 1.7 km): up to 100 m.
+        if (a && b->camera.norm() < 100 &&
+            std::abs(a->resolution_m - b->resolution_m) > 1e-5 * b->resolution_m)
+          ++worse_r;
+        if (a && b->camera.norm() < 100)
+          EXPECT_LT((a->camera - b->camera).norm(), ColumnRayTable::kTolerancePx * b->resolution_m)
+              << u << "," << v;
+      }
+    EXPECT_LE(worst, ColumnRayTable::kTolerancePx);
+    EXPECT_EQ(worse_r, 0);
+    EXPECT_GT(tabled, 80000);
+    if (k.k3 == folding.k3)
+      EXPECT_GT(refused, 0);  // the folded corners are not tabled
+    else
+      EXPECT_EQ(table.untabled_segments(), 0);
+  }
+}
+
 }  // namespace
 }  // namespace civnav::structured_light

@@ -202,12 +202,31 @@ std::optional<LaserColour> LaserColour::Parse(const std::string& name, std::stri
 }
 
 IntensityImage ToIntensity(const ImageView& im, const LaserColour& c) {
+  IntensityImage out;
+  ToIntensity(im, c, &out);
+  return out;
+}
+
+namespace {
+
+// One row of a colour image to intensity; R, G, B at byte offsets r, 1, b of each pixel.
+template <int kR, int kB>
+void ColourRow(const uint8_t* row, int width, int wr, int wg, int wb, uint8_t* o) {
+  for (int u = 0; u < width; ++u) {
+    const uint8_t* p = row + 3 * u;
+    const int x = (wr * p[kR] + wg * p[1] + wb * p[kB] + 128) >> 8;
+    o[u] = static_cast<uint8_t>(std::clamp(x, 0, 255));
+  }
+}
+
+}  // namespace
+
+void ToIntensity(const ImageView& im, const LaserColour& c, IntensityImage* out) {
   std::string error;
   if (!im.IsValid(&error)) throw std::invalid_argument("structured_light::ToIntensity: " + error);
-  IntensityImage out;
-  out.width = im.width;
-  out.height = im.height;
-  out.data.resize(static_cast<size_t>(im.width) * im.height);
+  out->width = im.width;
+  out->height = im.height;
+  out->data.resize(static_cast<size_t>(im.width) * im.height);
   // Weights in 1/256 units: integer arithmetic, exact for 0/1/-1 weights.
   const int wr = static_cast<int>(std::lround(c.r * 256)),
             wg = static_cast<int>(std::lround(c.g * 256)),
@@ -215,19 +234,14 @@ IntensityImage ToIntensity(const ImageView& im, const LaserColour& c) {
   const bool rgb = im.format == ImageView::Format::kRgb8;
   for (int v = 0; v < im.height; ++v) {
     const uint8_t* row = im.data + static_cast<size_t>(v) * im.stride;
-    uint8_t* o = out.data.data() + static_cast<size_t>(v) * im.width;
-    if (im.format == ImageView::Format::kGray8) {
+    uint8_t* o = out->data.data() + static_cast<size_t>(v) * im.width;
+    if (im.format == ImageView::Format::kGray8)
       std::copy(row, row + im.width, o);
-      continue;
-    }
-    for (int u = 0; u < im.width; ++u) {
-      const uint8_t* p = row + 3 * u;
-      const int R = rgb ? p[0] : p[2], G = p[1], B = rgb ? p[2] : p[0];
-      const int x = (wr * R + wg * G + wb * B + 128) >> 8;
-      o[u] = static_cast<uint8_t>(std::clamp(x, 0, 255));
-    }
+    else if (rgb)
+      ColourRow<0, 2>(row, im.width, wr, wg, wb, o);
+    else
+      ColourRow<2, 0>(row, im.width, wr, wg, wb, o);
   }
-  return out;
 }
 
 bool DetectorSettings::IsValid(std::string* error) const {
@@ -258,16 +272,63 @@ bool DetectorSettings::IsValid(std::string* error) const {
   return true;
 }
 
+struct StripeDetector::Scratch {
+  std::vector<uint8_t> in_run, change, taken;
+  std::vector<int> start, first_run, next, first_candidate, pred, null_pred;
+  struct Run {
+    int u, begin, end;
+  };
+  std::vector<Run> runs, by_column;
+  std::vector<Region> candidates, lobes;
+  std::vector<double> column_max, peaks, unary, value, null_value, first, near;
+  std::vector<float> col;
+  IntensityImage intensity;
+};
+
+StripeDetector::StripeDetector(const DetectorSettings& settings)
+    : settings_(settings), scratch_(std::make_unique<Scratch>()) {
+  std::string error;
+  if (!settings_.IsValid(&error))
+    throw std::invalid_argument("structured_light::StripeDetector: " + error);
+}
+StripeDetector::~StripeDetector() = default;
+StripeDetector::StripeDetector(StripeDetector&&) noexcept = default;
+StripeDetector& StripeDetector::operator=(StripeDetector&&) noexcept = default;
+
 Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, const RowGate* gate) {
   std::string error;
   if (!s.IsValid(&error)) throw std::invalid_argument("structured_light::DetectStripe: " + error);
-  if (gate && static_cast<int>(gate->size()) != im.width)
+  StripeDetector detector(s);
+  Detection d;
+  detector.Detect(im.data.data(), im.width, im.height, static_cast<size_t>(im.width), gate, &d);
+  return d;
+}
+
+void StripeDetector::Detect(const ImageView& image, const RowGate* gate, Detection* out) {
+  std::string error;
+  if (!image.IsValid(&error))
+    throw std::invalid_argument("structured_light::StripeDetector: " + error);
+  if (image.format == ImageView::Format::kGray8) {
+    Detect(image.data, image.width, image.height, static_cast<size_t>(image.stride), gate, out);
+    return;
+  }
+  ToIntensity(image, settings_.colour, &scratch_->intensity);
+  const IntensityImage& im = scratch_->intensity;
+  Detect(im.data.data(), im.width, im.height, static_cast<size_t>(im.width), gate, out);
+}
+
+void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, const RowGate* gate,
+                            Detection* out) {
+  const DetectorSettings& s = settings_;
+  Scratch& z = *scratch_;
+  if (gate && static_cast<int>(gate->size()) != W)
     throw std::invalid_argument("structured_light::DetectStripe: the row gate has " +
                                 std::to_string(gate->size()) + " columns, the image " +
-                                std::to_string(im.width));
-  const int W = im.width, H = im.height;
-  Detection d;
-  if (W <= 0 || H <= 0) return d;
+                                std::to_string(W));
+  Detection& d = *out;
+  d.found = d.empty = d.gated = d.unsupported = 0;
+  d.columns.clear();
+  if (W <= 0 || H <= 0) return;
   d.columns.assign(W, StripeCentre{});
   // Runs of rows above the threshold, found row by row in the image's memory order (the
   // per-row comparison vectorises; only the columns where a run starts or ends are visited), then
@@ -275,15 +336,17 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
   // values) I > floor(T).
   const int t8 = static_cast<int>(std::floor(s.threshold));
   const int Wp = (W + 7) / 8 * 8;
-  std::vector<uint8_t> in_run(Wp, 0), change(Wp, 0);
-  std::vector<int> start(W, 0);
-  struct Run {
-    int u, begin, end;
-  };
-  std::vector<Run> runs;
-  runs.reserve(static_cast<size_t>(W) * 2);
+  using Run = Scratch::Run;
+  std::vector<uint8_t>& in_run = z.in_run;
+  std::vector<uint8_t>& change = z.change;
+  std::vector<int>& start = z.start;
+  in_run.assign(Wp, 0);
+  change.assign(Wp, 0);
+  start.assign(W, 0);
+  std::vector<Run>& runs = z.runs;
+  runs.clear();
   for (int v = 0; v < H; ++v) {
-    const uint8_t* row = im.data.data() + static_cast<size_t>(v) * W;
+    const uint8_t* row = data + static_cast<size_t>(v) * stride;
     uint8_t* ch = change.data();
     const uint8_t* ir = in_run.data();
     for (int u = 0; u < W; ++u) ch[u] = static_cast<uint8_t>((row[u] > t8) ^ ir[u]);
@@ -316,12 +379,15 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
   for (int u = 0; u < W; ++u)
     if (in_run[u]) runs.push_back({u, start[u], H});
   // Bucket by column (stable: each column's runs stay in row order).
-  std::vector<int> first_run(W + 1, 0);
+  std::vector<int>& first_run = z.first_run;
+  first_run.assign(W + 1, 0);
   for (const Run& r : runs) ++first_run[r.u + 1];
   for (int u = 0; u < W; ++u) first_run[u + 1] += first_run[u];
-  std::vector<Run> by_column(runs.size());
+  std::vector<Run>& by_column = z.by_column;
+  by_column.resize(runs.size());
   {
-    std::vector<int> next(first_run.begin(), first_run.end() - 1);
+    std::vector<int>& next = z.next;
+    next.assign(first_run.begin(), first_run.end() - 1);
     for (const Run& r : runs) by_column[next[r.u]++] = r;
   }
   // Per column, the lobes of each run, measured on the rows around it only: Measure reads at most
@@ -329,20 +395,25 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
   const int reach = static_cast<int>(std::ceil(0.5 * s.expected_width_px)) +
                     static_cast<int>(std::ceil(s.background_margin_px)) +
                     static_cast<int>(std::ceil(s.expected_width_px)) + 2;
-  std::vector<Region> candidates;  // of column u: [first_candidate[u], first_candidate[u + 1])
-  std::vector<int> first_candidate(W + 1, 0);
-  std::vector<double> column_max(W, 0);
-  std::vector<float> col(H);
-  std::vector<uint8_t> taken(H);
-  std::vector<Region> lobes;
+  std::vector<Region>& candidates = z.candidates;  // of column u: [first_candidate[u], +1)
+  candidates.clear();
+  std::vector<int>& first_candidate = z.first_candidate;
+  first_candidate.assign(W + 1, 0);
+  std::vector<double>& column_max = z.column_max;
+  column_max.assign(W, 0);
+  std::vector<float>& col = z.col;
+  col.resize(H);
+  std::vector<uint8_t>& taken = z.taken;
+  taken.resize(H);
+  std::vector<Region>& lobes = z.lobes;
   for (int u = 0; u < W; ++u) {
     const size_t c0 = candidates.size();
     const bool any = first_run[u + 1] > first_run[u];
     for (int k = first_run[u]; k < first_run[u + 1]; ++k) {
       const Run& run = by_column[k];
       const int a = std::max(0, run.begin - reach), b = std::min(H, run.end + reach);
-      const uint8_t* p = im.data.data() + static_cast<size_t>(a) * W + u;
-      for (int v = a; v < b; ++v, p += W) col[v] = *p;
+      const uint8_t* p = data + static_cast<size_t>(a) * stride + u;
+      for (int v = a; v < b; ++v, p += stride) col[v] = *p;
       lobes.clear();
       Lobes(col.data(), H, run.begin, run.end, s, &lobes, &taken);
       for (const Region& r : lobes)
@@ -398,7 +469,8 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
     // columns' highest peaks), not to the column's own: a column whose only region is dim (an
     // occluded column's background) does not score as high as the stripe, and a bright object
     // next to the stripe does not lower the stripe's score in its columns.
-    std::vector<double> peaks;
+    std::vector<double>& peaks = z.peaks;
+    peaks.clear();
     for (int u = 0; u < W; ++u)
       if (n_candidates(u) > 0) peaks.push_back(column_max[u]);
     double frame_peak = 0;
@@ -407,10 +479,16 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
       frame_peak = peaks[peaks.size() / 2];
     }
     const size_t K = candidates.size();
-    std::vector<double> unary(K), value(K);
-    std::vector<int> pred(K);
-    std::vector<double> null_value(W);
-    std::vector<int> null_pred(W);
+    std::vector<double>& unary = z.unary;
+    std::vector<double>& value = z.value;
+    std::vector<int>& pred = z.pred;
+    unary.resize(K);
+    value.resize(K);
+    pred.resize(K);
+    std::vector<double>& null_value = z.null_value;
+    std::vector<int>& null_pred = z.null_pred;
+    null_value.resize(W);
+    null_pred.resize(W);
     for (int u = 0; u < W; ++u) {
       const double prev_null = u > 0 ? null_value[u - 1] : 0.0;
       int best_prev = -1;  // the best candidate of column u - 1
@@ -457,13 +535,14 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
         state = null_pred[u];
       }
     }
-    return d;
+    return;
   }
   // Pass 1: no continuity. Pass 2: continuity to the median of the neighbours' first choices.
-  std::vector<double> first(W, std::nan(""));
+  std::vector<double>& first = z.first;
+  first.assign(W, std::nan(""));
   for (int u = 0; u < W; ++u)
     if (const Region* r = choose(u, std::nullopt)) first[u] = r->centre;
-  std::vector<double> near;
+  std::vector<double>& near = z.near;
   for (int u = 0; u < W; ++u) {
     if (n_candidates(u) == 0) continue;
     std::optional<double> ref;
@@ -480,7 +559,6 @@ Detection DetectStripe(const IntensityImage& im, const DetectorSettings& s, cons
     const Region* r = choose(u, ref);
     emit(u, *r, Score(*r, column_max[u], s, ref));
   }
-  return d;
 }
 
 bool ReferenceSettings::IsValid(std::string* error) const {

@@ -7,6 +7,15 @@
 #include <stdexcept>
 
 namespace civnav::structured_light {
+namespace {
+
+const DetectorSettings& ValidDetectorSettings(const ProfileSettings& s) {
+  std::string error;
+  if (!s.IsValid(&error)) throw std::invalid_argument("structured_light::ProfileBuilder: " + error);
+  return s.detector;
+}
+
+}  // namespace
 
 bool ProfileSettings::IsValid(std::string* error) const {
   std::string e;
@@ -27,10 +36,9 @@ bool ProfileSettings::IsValid(std::string* error) const {
 }
 
 ProfileBuilder::ProfileBuilder(Camera camera, LaserPlane plane, ProfileSettings settings)
-    : triangulator_(std::move(camera), std::move(plane)), settings_(std::move(settings)) {
-  std::string error;
-  if (!settings_.IsValid(&error))
-    throw std::invalid_argument("structured_light::ProfileBuilder: " + error);
+    : triangulator_(std::move(camera), std::move(plane)),
+      settings_(std::move(settings)),
+      detector_(ValidDetectorSettings(settings_)) {
   if (triangulator_.camera().HasImageSize()) Prepare();
 }
 
@@ -54,6 +62,7 @@ void ProfileBuilder::Prepare() {
     // Half a pixel of slack: a sub-pixel centre next to the last row in the gate stays in.
     if (first >= 0) gate_[u] = {first - 0.5, last + 0.5};
   }
+  rays_ = ColumnRayTable(triangulator_.camera());
 }
 
 bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* error) {
@@ -62,26 +71,28 @@ bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* er
   const bool had_size = cam.HasImageSize();
   if (!cam.SetImageSize(image.width, image.height, error)) return false;
   if (!had_size || mask_.valid.empty()) Prepare();
-  const Detection det =
-      DetectStripe(ToIntensity(image, settings_.detector.colour), settings_.detector, &gate_);
-  Profile p;
+  detector_.Detect(image, &gate_, &detection_);
+  const Detection& det = detection_;
+  Profile& p = *out;
+  p.points.clear();
   p.columns = image.width;
   p.empty = det.empty;
   p.gated = det.gated;
   p.unsupported = det.unsupported;
+  p.masked = p.rejected = 0;
   int prev_u = -2;
   double prev_v = 0;
   Eigen::Vector2d prev_ray(0, 0);
   for (int u = 0; u < image.width; ++u) {
     const StripeCentre& c = det.columns[u];
     if (!c.found) continue;
-    // The previous column's ray starts the undistortion (a pixel away: two or three Newton
+    // The previous column's ray starts an exact undistortion (a pixel away: two or three Newton
     // steps instead of five to eight).
     const bool near = prev_u == u - 1 && std::abs(c.row - prev_v) < 4;
     ProfilePoint q;
     Eigen::Vector2d ray;
     const bool made = MakePoint(image.width, image.height, Eigen::Vector2d(u, c.row), &p, &q,
-                                near ? &prev_ray : nullptr, &ray);
+                                near ? &prev_ray : nullptr, &ray, true);
     if (ray.allFinite()) {
       prev_u = u;
       prev_v = c.row;
@@ -93,13 +104,12 @@ bool ProfileBuilder::Build(const ImageView& image, Profile* out, std::string* er
     q.flags = c.saturated ? kSaturated : 0u;
     p.points.push_back(q);
   }
-  *out = std::move(p);
   return true;
 }
 
 bool ProfileBuilder::MakePoint(int width, int height, const Eigen::Vector2d& raw, Profile* p,
                                ProfilePoint* q, const Eigen::Vector2d* start_ray,
-                               Eigen::Vector2d* ray) {
+                               Eigen::Vector2d* ray, bool tabled) {
   if (ray != nullptr) ray->setConstant(std::numeric_limits<double>::quiet_NaN());
   if (!raw.allFinite()) {
     ++p->masked;
@@ -111,7 +121,12 @@ bool ProfileBuilder::MakePoint(int width, int height, const Eigen::Vector2d& raw
     ++p->masked;
     return false;
   }
-  const auto sp = triangulator_.Triangulate(raw, nullptr, start_ray);
+  // An integer column's ray from the table where it is tabled; exact otherwise.
+  Eigen::Vector2d tq, tdq;
+  const bool from_table = tabled && raw.x() == static_cast<double>(ur) &&
+                          rays_.Ray(static_cast<int>(ur), raw.y(), &tq, &tdq);
+  const auto sp = from_table ? triangulator_.FromRay(raw, tq, tdq)
+                             : triangulator_.Triangulate(raw, nullptr, start_ray);
   if (sp && ray != nullptr) *ray = sp->ray;
   if (!sp || !sp->camera.allFinite() || !std::isfinite(sp->resolution_m)) {
     ++p->rejected;

@@ -50,6 +50,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -135,6 +136,35 @@ using RowGate = std::vector<std::pair<double, double>>;
 // for invalid settings, a gate of the wrong size.
 Detection DetectStripe(const IntensityImage& image, const DetectorSettings& settings,
                        const RowGate* gate = nullptr);
+
+// The same fast path with its working memory kept from frame to frame (no allocation once the
+// first frame of a size has been seen), reading a grey image where the caller keeps it (no copy)
+// and turning a colour one into its intensity (settings.colour) in a buffer it keeps. Results
+// equal DetectStripe's on ToIntensity(image, settings.colour).
+class StripeDetector {
+ public:
+  // Throws std::invalid_argument for invalid settings.
+  explicit StripeDetector(const DetectorSettings& settings);
+  ~StripeDetector();
+  StripeDetector(StripeDetector&&) noexcept;
+  StripeDetector& operator=(StripeDetector&&) noexcept;
+
+  const DetectorSettings& settings() const { return settings_; }
+  // Into `out` (its storage reused). Throws std::invalid_argument for an invalid image or a gate
+  // of the wrong size.
+  void Detect(const ImageView& image, const RowGate* gate, Detection* out);
+  // A grey image: row v at data + v * stride.
+  void Detect(const uint8_t* data, int width, int height, size_t stride, const RowGate* gate,
+              Detection* out);
+
+ private:
+  struct Scratch;
+  DetectorSettings settings_;
+  std::unique_ptr<Scratch> scratch_;
+};
+
+// ToIntensity into `out` (its storage reused).
+void ToIntensity(const ImageView& image, const LaserColour& colour, IntensityImage* out);
 
 struct ReferenceSettings {
   int kernel_rows = 5;    // odd, >= 1: the stripe's thickness in rows

@@ -62,7 +62,10 @@ class ProfileBuilder {
   ProfileBuilder(Camera camera, LaserPlane plane, ProfileSettings settings);
 
   // The profile of one image. False, with the reason in `error` and `out` untouched, for an
-  // invalid image or one whose size is not the camera's.
+  // invalid image or one whose size is not the camera's. A grey image is read where it is (no
+  // copy); `out`'s storage is reused. Each centre's ray comes from a ColumnRayTable (built with
+  // the first image; within ColumnRayTable::kTolerancePx of the exact undistortion) where it
+  // is tabled, from Camera::Undistort elsewhere.
   bool Build(const ImageView& image, Profile* out, std::string* error);
 
   // The same from the reference path (DetectReference: the paper's, on the whole undistorted
@@ -84,13 +87,17 @@ class ProfileBuilder {
   void Prepare();
   // The point of a raw stripe centre, or the count it goes to (false).
   // `start_ray` (optional) starts the undistortion; `ray` (optional) receives the undistorted ray,
-  // NaN when there is none.
+  // NaN when there is none; `tabled`: an integer column's ray may come from the ColumnRayTable.
   bool MakePoint(int width, int height, const Eigen::Vector2d& raw, Profile* p, ProfilePoint* q,
-                 const Eigen::Vector2d* start_ray = nullptr, Eigen::Vector2d* ray = nullptr);
+                 const Eigen::Vector2d* start_ray = nullptr, Eigen::Vector2d* ray = nullptr,
+                 bool tabled = false);
   Triangulator triangulator_;
   ProfileSettings settings_;
   ValidityMask mask_;
   RowGate gate_;
+  StripeDetector detector_;
+  Detection detection_;  // reused from frame to frame
+  ColumnRayTable rays_;
 };
 
 // Everything a stripe-to-scan configuration holds, read strictly from `config`:
