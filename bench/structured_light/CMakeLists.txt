@@ -13,6 +13,7 @@ target_include_directories(civnav_stripe_speed_bench PRIVATE
 target_link_libraries(civnav_stripe_speed_bench PRIVATE civnav::core Eigen3::Eigen civnav::opencv
   benchmark::benchmark)
 target_compile_options(civnav_stripe_speed_bench PRIVATE -O3 -march=native)
+target_compile_definitions(civnav_stripe_speed_bench PRIVATE CIVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The calibration figure of docs/stripe.md (a rendered laser-calibration view).
 add_executable(civnav_calibration_figures calibration_figures.cpp)
 target_link_libraries(civnav_calibration_figures PRIVATE civnav::structured_light civnav::opencv)

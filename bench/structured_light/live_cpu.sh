@@ -13,6 +13,8 @@
 # (user + system, /proc/PID/stat) from after its start-up (config, camera, validity mask) to the
 # end of the replay. Prints, per form: frames played, received and published (the summary line),
 # CPU seconds, wall seconds, and the share of one core. Needs root (or unprivileged user namespaces: unshare -rn).
+# STRIPE_PERF=DIR also records the program with `perf record -g` during the replay, into
+# DIR/jpeg.perf.data and DIR/raw.perf.data (the CPU figures then include perf's own overhead).
 set -euo pipefail
 build=${1:-build}
 khera=${2:-../shared/data/stripe/khera}
@@ -39,6 +41,7 @@ url='udpm://239.255.76.67:7667?ttl=0'
 # burst of fragments; the kernel's default buffer holds less than one); net.core.rmem_max caps it.
 in_url='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
 ticks=$(getconf CLK_TCK)
+perf_dir=${STRIPE_PERF:-}
 
 for form in jpeg raw; do
   decode=false
@@ -53,7 +56,9 @@ ip route add 224.0.0.0/4 dev lo
 pid=\$!
 sleep 2
 c0=\$(awk '{print \$14 + \$15}' /proc/\$pid/stat); t0=\$(date +%s.%N)
+if [ -n "$perf_dir" ]; then perf record -g -o "$perf_dir/$form.perf.data" -p \$pid 2> /dev/null & perf_pid=\$!; fi
 lcm-logplayer --speed 1 --lcm-url '$url' "$work/$form.lcmlog"
+if [ -n "$perf_dir" ]; then kill -INT \$perf_pid; wait \$perf_pid || true; fi
 sleep 0.5
 c1=\$(awk '{print \$14 + \$15}' /proc/\$pid/stat); t1=\$(date +%s.%N)
 kill -INT \$pid

@@ -4,7 +4,13 @@
 //   OpenCV    an OpenCV full-frame pipeline written plainly: remap with precomputed maps,
 //             filter2D with a 7x1 kernel to float, threshold, a column scan for the longest run
 //             (its centre row, no triangulation)
-//   DetectOnly  DetectStripe alone on the intensity image (the split of Fast)
+//   FastShipped  Fast with config/stripe_to_scan.ini's [detector] and [range] settings as shipped
+//             (continuity = path, expected_width_px = 3, the 0.02-5 m gate; its colour is
+//             ignored for grey frames)
+//   DetectOnly  StripeDetector alone on the grey frame (the split of Fast)
+//   KheraFast  the shipped settings on the Khera images (../shared/data/stripe/khera, or
+//             KHERA_DIR), BGR8 as decoded, the transcribed calibration: what stripe-to-scan's
+//             handler runs per frame (colour to intensity included); skipped when absent
 //   Argmax    a bare per-column argmax over the same frames (row-wise, so the compiler
 //             vectorises it)
 // each on one cache-resident frame (/1) and on 64 frames cycled (/64, 19.7 MB: beyond the
@@ -12,11 +18,15 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "civnav/core/config.h"
+#include "civnav/structured_light/camera_io.h"
 #include "civnav/structured_light/profile.h"
 #include "test_util.h"
 
@@ -57,39 +67,93 @@ sl::ImageView View(const sl::IntensityImage& im) {
   return v;
 }
 
-void Fast(benchmark::State& state) {
-  const auto& frames = Frames();
-  const int n = static_cast<int>(state.range(0));
-  sl::ProfileSettings ps;
-  ps.detector.expected_width_px = 3.5;
-  // The paper's laser: 20 deg, 0.1 m above the camera.
-  sl::ProfileBuilder b(sl::Camera(sl::testing::DistortedCamera()), sl::LaserPlane::Paper(0.35, 0.1),
-                       ps);
+// config/stripe_to_scan.ini as shipped (CIVNAV_SOURCE_DIR: the repository, from CMake).
+sl::ProfileSettings ShippedSettings() {
+  const civnav::Config c =
+      civnav::Config::FromFile(std::string(CIVNAV_SOURCE_DIR) + "/config/stripe_to_scan.ini");
+  return sl::LoadStripeSettings(c).profile;
+}
+
+void Run(benchmark::State& state, sl::ProfileBuilder* b, const std::vector<sl::ImageView>& views) {
+  const int n = std::min<int>(static_cast<int>(state.range(0)), static_cast<int>(views.size()));
   sl::Profile p;
   std::string error;
   int i = 0;
   int64_t points = 0;
   for (auto _ : state) {
-    if (!b.Build(View(frames[i]), &p, &error)) state.SkipWithError(error.c_str());
+    if (!b->Build(views[i], &p, &error)) state.SkipWithError(error.c_str());
     points += static_cast<int64_t>(p.points.size());
     benchmark::DoNotOptimize(p.points.data());
     i = (i + 1) % n;
   }
   state.counters["points_per_frame"] = static_cast<double>(points) / state.iterations();
+  state.counters["frames"] = n;
 }
 
-// The split of Fast: DetectStripe alone on the intensity image (no copy, no triangulation).
+std::vector<sl::ImageView> Views() {
+  std::vector<sl::ImageView> v;
+  for (const auto& f : Frames()) v.push_back(View(f));
+  return v;
+}
+
+void Fast(benchmark::State& state) {
+  sl::ProfileSettings ps;
+  ps.detector.expected_width_px = 3.5;
+  // The paper's laser: 20 deg, 0.1 m above the camera.
+  sl::ProfileBuilder b(sl::Camera(sl::testing::DistortedCamera()), sl::LaserPlane::Paper(0.35, 0.1),
+                       ps);
+  Run(state, &b, Views());
+}
+
+void FastShipped(benchmark::State& state) {
+  sl::ProfileBuilder b(sl::Camera(sl::testing::DistortedCamera()), sl::LaserPlane::Paper(0.35, 0.1),
+                       ShippedSettings());
+  Run(state, &b, Views());
+}
+
+// The split of Fast: the detector alone on the grey frame (read in place, no triangulation).
 void DetectOnly(benchmark::State& state) {
   const auto& frames = Frames();
   const int n = static_cast<int>(state.range(0));
   sl::DetectorSettings d;
   d.expected_width_px = 3.5;
+  sl::StripeDetector detector(d);
+  sl::Detection det;
   int i = 0;
   for (auto _ : state) {
-    const sl::Detection det = sl::DetectStripe(frames[i], d);
+    detector.Detect(View(frames[i]), nullptr, &det);
     benchmark::DoNotOptimize(det.columns.data());
     i = (i + 1) % n;
   }
+}
+
+void KheraFast(benchmark::State& state) {
+  const char* env = std::getenv("KHERA_DIR");
+  const std::string dir =
+      env ? env : std::string(CIVNAV_SOURCE_DIR) + "/../shared/data/stripe/khera";
+  static std::vector<cv::Mat> images;
+  if (images.empty())
+    for (const char* name : {"img0002", "img0010", "img0020", "img0030", "img0040", "img0050",
+                             "img0060", "img0070", "img0080", "img0086"}) {
+      const cv::Mat im = cv::imread(dir + "/" + name + ".jpg", cv::IMREAD_COLOR);
+      if (!im.empty()) images.push_back(im);
+    }
+  if (images.empty()) {
+    state.SkipWithError(("Khera images absent: " + dir).c_str());
+    for (auto _ : state) {
+    }
+    return;
+  }
+  std::vector<sl::ImageView> views;
+  for (const cv::Mat& im : images)
+    views.push_back(sl::ImageView{im.cols, im.rows, static_cast<int>(im.step),
+                                  sl::ImageView::Format::kBgr8, im.data});
+  // The transcribed calibration's laser_plane_ABCD (docs/stripe.md, "Program").
+  sl::ProfileBuilder b(
+      sl::Camera(sl::LoadCamera(dir + "/calib_transcribed.yaml")),
+      sl::LaserPlane(Eigen::Vector4d(0.04493705, -0.93709475, 0.3461706, -0.16562456)),
+      ShippedSettings());
+  Run(state, &b, views);
 }
 
 void OpenCv(benchmark::State& state) {
@@ -155,7 +219,9 @@ void Argmax(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(Fast)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
+BENCHMARK(FastShipped)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(DetectOnly)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(OpenCv)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(Argmax)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
+BENCHMARK(KheraFast)->Arg(1)->Arg(10)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();

@@ -48,8 +48,10 @@ std::optional<double> ParabolaVertex(const double* x, const double* y, int n) {
   return v;
 }
 
-// Region statistics on one column `I` of `n` rows (see the header for the definitions).
-Region Measure(const float* I, int n, int begin, int end, int peak, const DetectorSettings& s) {
+// Region statistics on one column `I` of `n` rows (see the header for the definitions). `cum`:
+// prefix sums of I over the rows around the region (cum[b] - cum[a] = I[a] + ... + I[b - 1]).
+Region Measure(const float* I, const int64_t* cum, int n, int begin, int end, int peak,
+               const DetectorSettings& s) {
   Region r;
   r.begin = begin;
   r.end = end;
@@ -64,8 +66,7 @@ Region Measure(const float* I, int n, int begin, int end, int peak, const Detect
        {std::pair<int, int>{std::max(0, begin - gap - m), std::max(0, begin - gap)},
         std::pair<int, int>{std::min(n, end + gap), std::min(n, end + gap + m)}}) {
     if (b <= a) continue;
-    double sum = 0;
-    for (int v = a; v < b; ++v) sum += I[v];
+    const double sum = static_cast<double>(cum[b] - cum[a]);  // integers: exact
     bg = std::min(bg, sum / (b - a));
   }
   r.background = bg;
@@ -116,12 +117,22 @@ Region Measure(const float* I, int n, int begin, int end, int peak, const Detect
   const int a = std::max(begin, peak - h), b = std::min(end - 1, peak + h);
   double sw = 0, swv = 0;
   const double ea = a > 0 ? I[a - 1] : s.threshold, eb = b < n - 1 ? I[b + 1] : s.threshold;
-  for (int v = a; v <= b; ++v) {
-    const double line = ea + (eb - ea) * (v - a + 1) / double(b - a + 2);
-    const double w = I[v] - std::max<double>(s.threshold, line);
-    if (w <= 0) continue;
-    sw += w;
-    swv += w * v;
+  if (ea <= s.threshold && eb <= s.threshold) {
+    // The line stays at or below max(ea, eb) (in floating point too): the threshold rules.
+    for (int v = a; v <= b; ++v) {
+      const double w = I[v] - s.threshold;
+      if (w <= 0) continue;
+      sw += w;
+      swv += w * v;
+    }
+  } else {
+    for (int v = a; v <= b; ++v) {
+      const double line = ea + (eb - ea) * (v - a + 1) / double(b - a + 2);
+      const double w = I[v] - std::max<double>(s.threshold, line);
+      if (w <= 0) continue;
+      sw += w;
+      swv += w * v;
+    }
   }
   r.centre = sw > 0 ? swv / sw : peak;
   return r;
@@ -130,8 +141,8 @@ Region Measure(const float* I, int n, int begin, int end, int peak, const Detect
 // Splits the run [a, b) of rows above the threshold into lobes: from its highest row not yet
 // taken, outwards while the value does not rise more than valley_depth * (I_p - threshold) above
 // the lowest value met on that side; repeated on the rows left.
-void Lobes(const float* I, int n, int a, int b, const DetectorSettings& s, std::vector<Region>* out,
-           std::vector<uint8_t>* taken) {
+void Lobes(const float* I, const int64_t* cum, int n, int a, int b, const DetectorSettings& s,
+           std::vector<Region>* out, std::vector<uint8_t>* taken) {
   std::fill(taken->begin() + a, taken->begin() + b, 0);
   for (;;) {
     int p = -1;
@@ -145,7 +156,7 @@ void Lobes(const float* I, int n, int a, int b, const DetectorSettings& s, std::
     m = I[p];
     while (hi < b - 1 && !(*taken)[hi + 1] && I[hi + 1] <= m + tol) m = std::min(m, I[++hi]);
     std::fill(taken->begin() + lo, taken->begin() + hi + 1, 1);
-    out->push_back(Measure(I, n, lo, hi + 1, p, s));
+    out->push_back(Measure(I, cum, n, lo, hi + 1, p, s));
   }
 }
 
@@ -209,14 +220,29 @@ IntensityImage ToIntensity(const ImageView& im, const LaserColour& c) {
 
 namespace {
 
-// One row of a colour image to intensity; R, G, B at byte offsets r, 1, b of each pixel.
+// One row of a colour image to intensity; R, G, B at byte offsets kR, 1, kB of each pixel.
 template <int kR, int kB>
-void ColourRow(const uint8_t* row, int width, int wr, int wg, int wb, uint8_t* o) {
+inline void ColourRow(const uint8_t* __restrict row, int width, int wr, int wg, int wb,
+                      uint8_t* __restrict o) {
   for (int u = 0; u < width; ++u) {
     const uint8_t* p = row + 3 * u;
     const int x = (wr * p[kR] + wg * p[1] + wb * p[kB] + 128) >> 8;
     o[u] = static_cast<uint8_t>(std::clamp(x, 0, 255));
   }
+}
+
+// The compiler vectorises the three-byte pixels with AVX2's shuffles, not with the baseline
+// x86-64 instructions: an AVX2 clone is chosen at load time where the CPU has it.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define CIVNAV_SL_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define CIVNAV_SL_CLONES
+#endif
+CIVNAV_SL_CLONES void RgbRow(const uint8_t* row, int width, int wr, int wg, int wb, uint8_t* o) {
+  ColourRow<0, 2>(row, width, wr, wg, wb, o);
+}
+CIVNAV_SL_CLONES void BgrRow(const uint8_t* row, int width, int wr, int wg, int wb, uint8_t* o) {
+  ColourRow<2, 0>(row, width, wr, wg, wb, o);
 }
 
 }  // namespace
@@ -238,9 +264,9 @@ void ToIntensity(const ImageView& im, const LaserColour& c, IntensityImage* out)
     if (im.format == ImageView::Format::kGray8)
       std::copy(row, row + im.width, o);
     else if (rgb)
-      ColourRow<0, 2>(row, im.width, wr, wg, wb, o);
+      RgbRow(row, im.width, wr, wg, wb, o);
     else
-      ColourRow<2, 0>(row, im.width, wr, wg, wb, o);
+      BgrRow(row, im.width, wr, wg, wb, o);
   }
 }
 
@@ -282,6 +308,7 @@ struct StripeDetector::Scratch {
   std::vector<Region> candidates, lobes;
   std::vector<double> column_max, peaks, unary, value, null_value, first, near;
   std::vector<float> col;
+  std::vector<int64_t> cum;
   IntensityImage intensity;
 };
 
@@ -403,19 +430,33 @@ void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, co
   column_max.assign(W, 0);
   std::vector<float>& col = z.col;
   col.resize(H);
+  std::vector<int64_t>& cum = z.cum;
+  cum.resize(H + 1);
   std::vector<uint8_t>& taken = z.taken;
   taken.resize(H);
   std::vector<Region>& lobes = z.lobes;
   for (int u = 0; u < W; ++u) {
     const size_t c0 = candidates.size();
     const bool any = first_run[u + 1] > first_run[u];
+    int gathered_end = -1;
     for (int k = first_run[u]; k < first_run[u + 1]; ++k) {
       const Run& run = by_column[k];
+      // The rows [a, b) around the run, gathered once per column (a run close to the one before
+      // it shares rows with it), with their prefix sums; the runs come in row order.
       const int a = std::max(0, run.begin - reach), b = std::min(H, run.end + reach);
-      const uint8_t* p = data + static_cast<size_t>(a) * stride + u;
-      for (int v = a; v < b; ++v, p += stride) col[v] = *p;
+      int v = a;
+      if (a < gathered_end) {
+        v = gathered_end;
+      } else {
+        cum[a] = 0;
+      }
+      for (const uint8_t* p = data + static_cast<size_t>(v) * stride + u; v < b; ++v, p += stride) {
+        col[v] = *p;
+        cum[v + 1] = cum[v] + *p;
+      }
+      gathered_end = std::max(gathered_end, b);
       lobes.clear();
-      Lobes(col.data(), H, run.begin, run.end, s, &lobes, &taken);
+      Lobes(col.data(), cum.data(), H, run.begin, run.end, s, &lobes, &taken);
       for (const Region& r : lobes)
         if (!gate || (r.centre >= (*gate)[u].first && r.centre <= (*gate)[u].second))
           candidates.push_back(r);
