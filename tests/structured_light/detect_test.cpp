@@ -250,6 +250,58 @@ TEST(Detect, ColourDifferenceKeepsARedStripeOnAWarmBackground) {
   EXPECT_NE(e.find("stride"), std::string::npos) << e;
 }
 
+// The reusable detector gives DetectStripe's results exactly: on a grey image read in place with
+// a row stride wider than the image, on the same image as BGR8 (grey in every channel, luminance
+// weights), frame after frame with one detector (its memory reused), for both continuity rules.
+TEST(StripeDetector, EqualsDetectStripeInPlaceColourAndFrameAfterFrame) {
+  auto equal = [](const Detection& a, const Detection& b) {
+    ASSERT_EQ(a.columns.size(), b.columns.size());
+    EXPECT_EQ(a.found, b.found);
+    EXPECT_EQ(a.empty, b.empty);
+    EXPECT_EQ(a.gated, b.gated);
+    EXPECT_EQ(a.unsupported, b.unsupported);
+    for (size_t u = 0; u < a.columns.size(); ++u) {
+      EXPECT_EQ(a.columns[u].found, b.columns[u].found) << u;
+      EXPECT_EQ(a.columns[u].row, b.columns[u].row) << u;
+      EXPECT_EQ(a.columns[u].width_px, b.columns[u].width_px) << u;
+      EXPECT_EQ(a.columns[u].peak_contrast, b.columns[u].peak_contrast) << u;
+    }
+  };
+  for (const auto continuity :
+       {DetectorSettings::Continuity::kNeighbours, DetectorSettings::Continuity::kPath}) {
+    DetectorSettings s = Settings(1.5);
+    s.continuity = continuity;
+    StripeDetector detector(s);
+    Detection got;
+    for (int frame = 0; frame < 3; ++frame) {
+      const IntensityImage im = Render(
+          kW, kH, 20,
+          [&](int u) {
+            std::vector<Line> l{{TrueCentre(u) + 30 * frame, 1.5, 200}};
+            if ((u / 16 + frame) % 5 == 0) l.push_back({TrueCentre(u) + 30 * frame + 40, 3, 150});
+            return l;
+          },
+          5.1, 70 + frame);
+      const Detection want = DetectStripe(im, s);
+      const int stride = kW + 13;
+      std::vector<uint8_t> wide(static_cast<size_t>(stride) * kH, 255),
+          bgr(static_cast<size_t>(kW) * kH * 3);
+      for (int v = 0; v < kH; ++v)
+        for (int u = 0; u < kW; ++u) {
+          wide[static_cast<size_t>(v) * stride + u] = im.at(u, v);
+          for (int c = 0; c < 3; ++c) bgr[(static_cast<size_t>(v) * kW + u) * 3 + c] = im.at(u, v);
+        }
+      detector.Detect(ImageView{kW, kH, stride, ImageView::Format::kGray8, wide.data()}, nullptr,
+                      &got);
+      equal(got, want);
+      detector.Detect(ImageView{kW, kH, 3 * kW, ImageView::Format::kBgr8, bgr.data()}, nullptr,
+                      &got);
+      equal(got, want);
+      EXPECT_GT(want.found, kW * 9 / 10);
+    }
+  }
+}
+
 TEST(Detect, ReferenceAndFastPathsAgreeInRawPixels) {
   const Camera cam(testing::DistortedCamera());
   for (double sigma : {1.0, 2.0, 3.0}) {

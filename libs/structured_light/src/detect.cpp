@@ -418,10 +418,10 @@ void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, co
     for (const Run& r : runs) by_column[next[r.u]++] = r;
   }
   // Per column, the lobes of each run, measured on the rows around it only: Measure reads at most
-  // gap + margin rows beyond a region (the background), the centre one row beyond it.
+  // gap + margin rows beyond a region (the background); the width, the centre window and its
+  // baseline one row beyond it.
   const int reach = static_cast<int>(std::ceil(0.5 * s.expected_width_px)) +
-                    static_cast<int>(std::ceil(s.background_margin_px)) +
-                    static_cast<int>(std::ceil(s.expected_width_px)) + 2;
+                    static_cast<int>(std::ceil(s.background_margin_px)) + 1;
   std::vector<Region>& candidates = z.candidates;  // of column u: [first_candidate[u], +1)
   candidates.clear();
   std::vector<int>& first_candidate = z.first_candidate;
