@@ -37,21 +37,29 @@ std::optional<StripePoint> Triangulator::FromRay(const Eigen::Vector2d& pixel,
                                                  const Eigen::Vector2d& q,
                                                  const Eigen::Vector2d& dq_dv,
                                                  PointStatus* status) const {
-  RayStatus rs;
-  Eigen::Matrix<double, 3, 2> dX_dq;
-  const auto X = plane_.Intersect(q, &rs, &dX_dq);
-  if (!X) {
-    if (status)
-      *status = rs == RayStatus::kParallel ? PointStatus::kParallel : PointStatus::kBehind;
+  // LaserPlane::Intersect's rule, with dX/dv = t (w - ray (n.w) / (n.ray)), w = (dq/dv, 0),
+  // formed directly instead of through the 3x2 dX/dq.
+  const Eigen::Vector3d ray(q.x(), q.y(), 1.0);
+  const Eigen::Vector3d& n = plane_.normal();
+  const double nr = n.dot(ray);
+  if (!(std::abs(nr) >= 1e-12 * ray.norm())) {
+    if (status) *status = PointStatus::kParallel;
     return std::nullopt;
   }
+  const double t = -plane_.offset() / nr;
+  if (!(t > 0)) {
+    if (status) *status = PointStatus::kBehind;
+    return std::nullopt;
+  }
+  const Eigen::Vector3d w(dq_dv.x(), dq_dv.y(), 0.0);
+  const Eigen::Vector3d dX_dv = t * (w - ray * (n.dot(w) / nr));
   StripePoint p;
   p.pixel = pixel;
   p.ray = q;
-  p.camera = *X;
-  p.profile = plane_.ToProfile(*X);
-  const Eigen::Vector3d dXp_dv = plane_.rotation() * (dX_dq * dq_dv);
-  p.resolution_m = Eigen::Vector2d(dXp_dv.x(), dXp_dv.z()).norm();
+  p.camera = t * ray;
+  p.profile = plane_.ToProfile(p.camera);
+  const Eigen::Matrix3d& R = plane_.rotation();
+  p.resolution_m = std::hypot(R.row(0).dot(dX_dv), R.row(2).dot(dX_dv));
   if (status) *status = PointStatus::kOk;
   return p;
 }
