@@ -11,6 +11,8 @@
 //   KheraFast  the shipped settings on the Khera images (../shared/data/stripe/khera, or
 //             KHERA_DIR), BGR8 as decoded, the transcribed calibration: what stripe-to-scan's
 //             handler runs per frame (colour to intensity included); skipped when absent
+//   KheraJpegDecode  cv::imdecode of the Khera JPEG files' bytes (IMREAD_UNCHANGED, what
+//             stripe-to-scan does with a PIXEL_JPEG image_t): the decode's own cost
 //   Argmax    a bare per-column argmax over the same frames (row-wise, so the compiler
 //             vectorises it)
 // each on one cache-resident frame (/1) and on 64 frames cycled (/64, 19.7 MB: beyond the
@@ -19,6 +21,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -89,6 +93,14 @@ void Run(benchmark::State& state, sl::ProfileBuilder* b, const std::vector<sl::I
   state.counters["points_per_frame"] = static_cast<double>(points) / state.iterations();
   state.counters["frames"] = n;
 }
+
+std::string KheraDir() {
+  const char* env = std::getenv("KHERA_DIR");
+  return env ? env : std::string(CIVNAV_SOURCE_DIR) + "/../shared/data/stripe/khera";
+}
+
+const char* const kKheraNames[] = {"img0002", "img0010", "img0020", "img0030", "img0040",
+                                   "img0050", "img0060", "img0070", "img0080", "img0086"};
 
 std::vector<sl::ImageView> Views() {
   std::vector<sl::ImageView> v;
@@ -216,6 +228,30 @@ void Argmax(benchmark::State& state) {
   }
 }
 
+void KheraJpegDecode(benchmark::State& state) {
+  std::vector<std::vector<uint8_t>> files;
+  for (const char* name : kKheraNames) {
+    std::ifstream f(KheraDir() + "/" + name + ".jpg", std::ios::binary);
+    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)),
+                               std::istreambuf_iterator<char>());
+    if (!bytes.empty()) files.push_back(std::move(bytes));
+  }
+  if (files.empty()) {
+    state.SkipWithError(("Khera images absent: " + KheraDir()).c_str());
+    for (auto _ : state) {
+    }
+    return;
+  }
+  const int n = std::min<int>(static_cast<int>(state.range(0)), static_cast<int>(files.size()));
+  int i = 0;
+  for (auto _ : state) {
+    const cv::Mat bytes(1, static_cast<int>(files[i].size()), CV_8UC1, files[i].data());
+    const cv::Mat im = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+    benchmark::DoNotOptimize(im.data);
+    i = (i + 1) % n;
+  }
+}
+
 }  // namespace
 
 BENCHMARK(Fast)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
@@ -224,4 +260,5 @@ BENCHMARK(DetectOnly)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(OpenCv)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(Argmax)->Arg(1)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(KheraFast)->Arg(1)->Arg(10)->Unit(benchmark::kMicrosecond);
+BENCHMARK(KheraJpegDecode)->Arg(10)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();
