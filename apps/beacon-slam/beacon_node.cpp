@@ -561,6 +561,7 @@ void BeaconSlamNode::Finish(runtime::Context& ctx) {
     const beacons::RangeCalibration cal = slam_.MeanCalibration();
     ctx.SetSummaryField("range_scale", cal.scale);
     ctx.SetSummaryField("range_bias_m", cal.bias_m);
+    ctx.SetSummaryField("range_sigma_m", slam_.RangeSigma());
   }
   ctx.SetSummaryField("filter_cpu_s", filter_cpu_s_);
   if (!options_.results_dir.empty()) WriteResults(r);

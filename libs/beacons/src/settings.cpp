@@ -33,6 +33,14 @@ bool BeaconSlamSettings::IsValid(std::string* error) const {
                range.outlier_prob, "must be in [0, 1)", error) &&
          Check(pos(range.max_range_m), "range.max_range_m", range.max_range_m, "must be > 0",
                error) &&
+         Check(noise.prior_ranges > 0 && std::isfinite(noise.prior_ranges),
+               "noise.prior_ranges", noise.prior_ranges, "must be > 0", error) &&
+         Check(noise.memory_ranges >= 1 && std::isfinite(noise.memory_ranges),
+               "noise.memory_ranges", noise.memory_ranges, "must be >= 1", error) &&
+         Check(pos(noise.min_sigma_m) && noise.max_sigma_m >= noise.min_sigma_m &&
+                   std::isfinite(noise.max_sigma_m),
+               "noise.min_sigma_m", noise.min_sigma_m, "must be > 0 and <= noise.max_sigma_m",
+               error) &&
          Check(nonneg(motion.sigma_xy_per_m) && nonneg(motion.sigma_xy_m) &&
                    nonneg(motion.sigma_theta_per_rad) && nonneg(motion.sigma_theta_per_m) &&
                    nonneg(motion.sigma_theta_rad),
@@ -70,6 +78,14 @@ BeaconSlamSettings LoadBeaconSlamSettings(const Config& c) {
   s.range.outlier_prob =
       c.GetDoubleOr("range", "outlier_prob", s.range.outlier_prob, Bounds{0.0, 1.0, false, true});
   s.range.max_range_m = c.GetDoubleOr("range", "max_range_m", s.range.max_range_m, pos);
+  RangeNoiseModel& n = s.noise;
+  n.estimate = c.GetBoolOr("range", "estimate_sigma", n.estimate);
+  n.prior_ranges = c.GetDoubleOr("range", "sigma_prior_ranges", n.prior_ranges, pos);
+  n.memory_ranges =
+      c.GetDoubleOr("range", "sigma_memory_ranges", n.memory_ranges, Bounds::Between(1.0, 1e12));
+  n.min_sigma_m = c.GetDoubleOr("range", "sigma_min_m", n.min_sigma_m, pos);
+  n.max_sigma_m = c.GetDoubleOr("range", "sigma_max_m", n.max_sigma_m, pos);
+  if (n.max_sigma_m < n.min_sigma_m) c.Fail("range", "sigma_max_m", "must be >= sigma_min_m");
 
   MotionNoise& m = s.motion;
   m.sigma_xy_per_m = c.GetDoubleOr("motion", "sigma_xy_per_m", m.sigma_xy_per_m, nonneg);

@@ -81,7 +81,14 @@ class BeaconSlam::Particles
       BeaconSlam::Particles, mrpt::bayes::CParticleFilterData<ParticleState>::CParticleList>;
 
   Particles(const BeaconSlamSettings& s, Counters& counters)
-      : settings(s), counters(counters), rng(s.seed) {}
+      : settings(s),
+        counters(counters),
+        rng(s.seed),
+        model(s.range),
+        noise(s.range.sigma_m, s.noise.prior_ranges, s.noise.memory_ranges, s.noise.min_sigma_m,
+              s.noise.max_sigma_m) {
+    if (s.noise.estimate) model.sigma_m = noise.sigma_m();
+  }
 
   const BeaconSlamSettings& settings;
   Counters& counters;
@@ -90,6 +97,27 @@ class BeaconSlam::Particles
   std::vector<RangeJob> jobs;          ///< this step's ranges (the observation carries the same)
   std::vector<MapRoot> roots_;         ///< scratch of Update
   std::vector<const Beacon*> priors_;  ///< scratch of Update
+  std::vector<double> w_;              ///< scratch of Update: normalised weights before it
+  std::vector<double> noise_e_, noise_w_;  ///< scratch of Update: per range, E-step sums
+  /// The range model in use: settings.range with sigma_m the current noise estimate.
+  RangeModel model;
+  RangeNoise noise;
+  /// False until the first beacon is in the maps: until then nothing can weight the particles,
+  /// so they all follow the odometry (no motion noise, no heading bias), and the map's frame is
+  /// the odometry's (the mean of the prior) instead of a random draw from it.
+  bool anchored = false;
+
+  /// The new beacons' sigma floor at the current noise estimate.
+  double SigmaFloor() const {
+    const double f = settings.init_sigma_floor_m;
+    return settings.noise.estimate ? f * model.sigma_m / settings.range.sigma_m : f;
+  }
+  /// Adds `e2` (m^2), `weight` ranges' worth, to the noise estimate.
+  void AddNoise(double e2, double weight) {
+    if (!settings.noise.estimate) return;
+    for (; weight > 0.0; weight -= 1.0) noise.Add(e2, std::min(weight, 1.0));
+    model.sigma_m = noise.sigma_m();
+  }
 
   double Normal(double sigma) {
     if (!(sigma > 0.0)) return 0.0;
@@ -151,6 +179,11 @@ class BeaconSlam::Particles
     const double walk = settings.heading_bias.walk_sigma_rad_per_m * std::sqrt(ds);
     for (auto& part : m_particles) {
       ParticleState& p = *part.d;
+      if (!anchored) {
+        p.pose = Compose(p.pose, inc.x(), inc.y(), inc.phi());
+        store.Append(p.path, p.pose);
+        continue;
+      }
       const double dth = inc.phi() + Normal(s_th) + p.heading_bias * ds;
       p.pose = Compose(p.pose, inc.x() + Normal(s_xy), inc.y() + Normal(s_xy), dth);
       p.heading_bias += Normal(walk);
@@ -189,12 +222,14 @@ class BeaconSlam::Particles
     // R S R^T
     const double a = cr * h.sxx - sr * h.sxy, bb = cr * h.sxy - sr * h.syy;
     const double d = sr * h.sxx + cr * h.sxy, e = sr * h.sxy + cr * h.syy;
-    const double floor2 = settings.init_sigma_floor_m * settings.init_sigma_floor_m + grow2;
+    const double floor = SigmaFloor();
+    const double floor2 = floor * floor + grow2;
     b.sxx = a * cr - bb * sr + floor2;
     b.sxy = a * sr + bb * cr;
     b.syy = d * sr + e * cr + floor2;
     b.hypothesis = static_cast<uint8_t>(k);
     store.Set(p.map, job.index, b, p.token);
+    anchored = true;
   }
 
  private:
@@ -207,6 +242,19 @@ class BeaconSlam::Particles
       roots_.clear();
       for (const auto& part : m_particles) roots_.push_back(part.d->map);
       store.GetMany(roots_, jobs[0].index, priors_);
+    }
+    const bool estimate = settings.noise.estimate;
+    if (estimate) {
+      double hi = -std::numeric_limits<double>::infinity(), sum = 0.0;
+      for (const auto& part : m_particles) hi = std::max(hi, part.log_w);
+      w_.resize(m_particles.size());
+      for (size_t i = 0; i < m_particles.size(); ++i) {
+        w_[i] = std::isfinite(hi) ? std::exp(m_particles[i].log_w - hi) : 1.0;
+        sum += w_[i];
+      }
+      for (double& w : w_) w /= sum;
+      noise_e_.assign(jobs.size(), 0.0);
+      noise_w_.assign(jobs.size(), 0.0);
     }
     for (size_t i = 0; i < m_particles.size(); ++i) {
       ParticleState& p = *m_particles[i].d;
@@ -233,8 +281,13 @@ class BeaconSlam::Particles
         }
         Beacon b = *prior;
         const RangeUpdate u =
-            UpdateBeacon(b, p.pose, obs.sensedData[j].sensedDistance, settings.range, p.cal);
+            UpdateBeacon(b, p.pose, obs.sensedData[j].sensedDistance, model, p.cal);
         log_w += u.log_likelihood;
+        if (estimate && std::isfinite(u.log_likelihood)) {
+          const double r = w_[i] * u.inlier_prob;
+          noise_e_[j] += r * ExpectedNoiseSquare(u.innovation_m, u.innovation_var, model.sigma_m);
+          noise_w_[j] += r;
+        }
         if (u.applied) {
           if (!settings.fixed_beacons) store.Set(p.map, job.index, b, p.token);
         } else {
@@ -243,6 +296,12 @@ class BeaconSlam::Particles
       }
       m_particles[i].log_w += log_w;
       if (std::isfinite(m_particles[i].log_w)) max_w = std::max(max_w, m_particles[i].log_w);
+    }
+    if (estimate) {  // after all particles: the step's ranges all used the same sigma
+      for (size_t j = 0; j < jobs.size(); ++j) {
+        if (noise_w_[j] > 0.0) noise.Add(noise_e_[j] / noise_w_[j], noise_w_[j]);
+      }
+      model.sigma_m = noise.sigma_m();
     }
     // Keep MRPT's normalisation finite: no NaN or -inf weight ever reaches it.
     if (!std::isfinite(max_w)) {
@@ -379,6 +438,7 @@ void BeaconSlam::AddKnownBeacon(int32_t id, const BeaconHypothesis& b) {
     first = false;
     before = m;
     particles_->store.Set(m, index, beacon, shared_token_);
+    particles_->anchored = true;
     after = m;
   }
 }
@@ -422,6 +482,9 @@ bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
 
 int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
   std::vector<RangeJob> jobs;
+  // New beacons are fitted with the current noise estimate (chi-square, RMS gate, covariance).
+  TrilaterationOptions init = settings_.init;
+  init.sigma_m = particles_->model.sigma_m;
   auto obs = std::make_shared<mrpt::obs::CObservationBeaconRanges>();
   int used = 0;
   for (const RangeReading& r : ranges) {
@@ -455,7 +518,7 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
       }
       // Overriding the particles' choice needs a stronger decision than initialising: 4x the gap
       // (with 15 % NLOS ranges the plain gap can pick the wrong image: HeavyTailsSurvive...).
-      TrilaterationOptions strict = settings_.init;
+      TrilaterationOptions strict = init;
       strict.decide_chi2 *= 4.0;
       const TrilaterationResult d =
           Trilaterate(std::vector<RangeSample>(t.samples.begin(), t.samples.end()), strict);
@@ -476,11 +539,17 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
       while (static_cast<int>(t.samples.size()) > settings_.init_max_samples) {
         t.samples.pop_front();
       }
-      job.result =
-          Trilaterate(std::vector<RangeSample>(t.samples.begin(), t.samples.end()), settings_.init);
+      job.result = Trilaterate(std::vector<RangeSample>(t.samples.begin(), t.samples.end()), init);
       if (job.result.status != TrilaterationStatus::kUnique &&
           job.result.status != TrilaterationStatus::kAmbiguous) {
         continue;  // still gathering
+      }
+      // The fit's residuals are ranges too: chi2 sigma^2 / (n - 2) with n - 2 degrees of freedom.
+      const int dof = static_cast<int>(t.samples.size()) - job.result.dropped - 2;
+      if (dof > 0) {
+        particles_->AddNoise(job.result.hypotheses[0].chi2 * init.sigma_m * init.sigma_m / dof,
+                             dof);
+        init.sigma_m = particles_->model.sigma_m;
       }
       job.init = true;
       job.odom = odom_;
@@ -595,6 +664,8 @@ RangeCalibration BeaconSlam::MeanCalibration() const {
   }
   return c;
 }
+
+double BeaconSlam::RangeSigma() const { return particles_->model.sigma_m; }
 
 double BeaconSlam::MeanHeadingBias() const {
   const std::vector<double> w = Weights();

@@ -18,7 +18,7 @@ namespace civnav::beacons {
 
 struct RangeModel {
   double dz_m = 0.0;           ///< beacon-tag height difference
-  double sigma_m = 0.1;        ///< line-of-sight range noise
+  double sigma_m = 0.1;        ///< line-of-sight range noise (the estimate's start: RangeNoise)
   double outlier_prob = 0.05;  ///< weight of the uniform component, [0, 1)
   double max_range_m = 100.0;  ///< support of the uniform component
 };
@@ -59,5 +59,30 @@ double RangeLogLikelihood(double nu, double Z, const RangeModel& m, double* inli
 /// log_likelihood = -inf with applied = false.
 RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeModel& m,
                          RangeCalibration& cal);
+
+/// The line-of-sight noise's share of one range: E[eps^2 | nu] for the Gaussian component of the
+/// innovation nu = eps + (beacon and calibration part), eps ~ N(0, sigma^2), Z = var(nu):
+/// sigma^4 nu^2 / Z^2 + sigma^2 - sigma^4 / Z (the E step of EM for a variance component; it is
+/// sigma^2 when the beacon is so uncertain that the range says nothing of the noise).
+double ExpectedNoiseSquare(double nu, double Z, double sigma_m);
+
+/// Online estimate of the line-of-sight range noise sigma (one for all beacons): stochastic EM
+/// with forgetting. Each range adds ExpectedNoiseSquare with the weight of its posterior inlier
+/// probability (so outliers, which the uniform component explains, do not inflate it); the
+/// estimate is sqrt(sum_e / sum_w) over an exponential window of `memory` weight units, started
+/// from `prior_weight` pseudo-ranges at the prior sigma, clamped to [min_m, max_m].
+class RangeNoise {
+ public:
+  RangeNoise() = default;
+  RangeNoise(double prior_sigma_m, double prior_weight, double memory, double min_m, double max_m);
+  /// One range's E-step value `e2` (m^2) with weight `w` in [0, 1]; non-finite input is ignored.
+  void Add(double e2, double w);
+  double sigma_m() const { return sigma_; }
+  double weight() const { return sum_w_; }  ///< effective number of ranges behind the estimate
+
+ private:
+  double sum_e_ = 0.0, sum_w_ = 0.0;
+  double forget_ = 1.0, min_ = 0.0, max_ = 0.0, sigma_ = 0.1;
+};
 
 }  // namespace civnav::beacons

@@ -2,7 +2,9 @@
 //
 // Sections and keys of config/beacon_slam.ini (every key optional; the defaults are below):
 //   [particles]   count = 100, seed = 1, resample_beta = 0.5 (resample when N_eff/N < beta: eq. 8)
-//   [range]       dz_m = 0, sigma_m = 0.5, outlier_prob = 0.05, max_range_m = 150
+//   [range]       dz_m = 0, sigma_m = 0.5, outlier_prob = 0.05, max_range_m = 150,
+//                 estimate_sigma = true, sigma_prior_ranges = 5, sigma_memory_ranges = 500,
+//                 sigma_min_m = 0.01, sigma_max_m = 2
 //   [motion]      sigma_xy_per_m = 0.02, sigma_xy_m = 0.002, sigma_theta_per_rad = 0.02,
 //                 sigma_theta_per_m = 0.002, sigma_theta_rad = 0.0005, max_step_m = 5,
 //                 max_step_rad = 1.5
@@ -58,17 +60,32 @@ struct CalibrationModel {
   double bias_walk_sigma_m = 0.002;
 };
 
+/// Online estimate of the line-of-sight range noise (range_model.h: RangeNoise), started from
+/// [range] sigma_m as `prior_ranges` pseudo-ranges. The estimate replaces sigma_m in every
+/// range's likelihood and Kalman update, in the trilateration of new beacons (chi-square, RMS
+/// gate, covariance), and scales the new beacons' sigma floor (init_sigma_floor_m at sigma_m).
+struct RangeNoiseModel {
+  bool estimate = true;  ///< false: sigma_m is a constant
+  double prior_ranges = 5.0;
+  double memory_ranges = 500.0;  ///< exponential window, in ranges
+  double min_sigma_m = 0.01;
+  double max_sigma_m = 2.0;
+};
+
 struct BeaconSlamSettings {
   int particles = 100;
   uint64_t seed = 1;
   double resample_beta = 0.5;
   RangeModel range{0.0, 0.5, 0.05, 150.0};
+  RangeNoiseModel noise;
   MotionNoise motion;
   HeadingBiasModel heading_bias;
   CalibrationModel calibration;
   TrilaterationOptions init{0.0, 0.5, 8, 3.0, 9.0, 3.0, 3.0, 30};
   int init_max_samples = 60;        ///< sliding window of gathered ranges per beacon
-  double init_sigma_floor_m = 0.3;  ///< added (in quadrature) to a new beacon's sigma
+  /// Added (in quadrature) to a new beacon's sigma, at range noise range.sigma_m; with the noise
+  /// estimated it scales with the estimate.
+  double init_sigma_floor_m = 0.3;
   bool new_beacons = true;          ///< false: ranges to beacons not in the map are counted, unused
   /// Localization only: beacons added as known (AddKnownBeacon) are never updated; their
   /// covariance still enters each range's innovation variance. Set by the program, not a key.

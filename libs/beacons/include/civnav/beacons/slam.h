@@ -101,6 +101,9 @@ class BeaconSlam {
   /// Weighted mean of the particles' range calibration and heading bias.
   RangeCalibration MeanCalibration() const;
   double MeanHeadingBias() const;
+  /// The line-of-sight range noise in use: the online estimate ([range] estimate_sigma), or
+  /// [range] sigma_m.
+  double RangeSigma() const;
   /// Normalised linear weights of the particles (sum 1) and N_eff / N after the last step.
   std::vector<double> Weights() const;
   double LastEss() const { return last_ess_; }
