@@ -33,8 +33,8 @@ bool BeaconSlamSettings::IsValid(std::string* error) const {
                range.outlier_prob, "must be in [0, 1)", error) &&
          Check(pos(range.max_range_m), "range.max_range_m", range.max_range_m, "must be > 0",
                error) &&
-         Check(noise.prior_ranges > 0 && std::isfinite(noise.prior_ranges),
-               "noise.prior_ranges", noise.prior_ranges, "must be > 0", error) &&
+         Check(noise.prior_ranges > 0 && std::isfinite(noise.prior_ranges), "noise.prior_ranges",
+               noise.prior_ranges, "must be > 0", error) &&
          Check(noise.memory_ranges >= 1 && std::isfinite(noise.memory_ranges),
                "noise.memory_ranges", noise.memory_ranges, "must be >= 1", error) &&
          Check(pos(noise.min_sigma_m) && noise.max_sigma_m >= noise.min_sigma_m &&
@@ -134,6 +134,7 @@ BeaconSlamSettings LoadBeaconSlamSettings(const Config& c) {
   t.sigma_m = s.range.sigma_m;
 
   s.new_beacons = c.GetBoolOr("map", "new_beacons", s.new_beacons);
+  s.anchor_to_odometry = c.GetBoolOr("map", "anchor_to_odometry", s.anchor_to_odometry);
   s.converged_sigma_m = c.GetDoubleOr("map", "converged_sigma_m", s.converged_sigma_m, pos);
   s.ambiguous_share =
       c.GetDoubleOr("map", "ambiguous_share", s.ambiguous_share, Bounds{0.0, 0.5, false, true});

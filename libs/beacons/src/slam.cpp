@@ -43,6 +43,30 @@ struct ParticleState {
   RangeCalibration cal;
 };
 
+/// The rigid transform T (a pose: rotation theta, then translation) minimising
+/// sum w |T p - o|^2 from the sums g = (w, w p, w o, w p.o, w p x o); identity without data.
+Pose2 FitGauge(const std::array<double, 7>& g) {
+  const double sw = g[0];
+  if (!(sw > 0.0)) return Pose2{};
+  const double px = g[1] / sw, py = g[2] / sw, ox = g[3] / sw, oy = g[4] / sw;
+  const double dot = g[5] - sw * (px * ox + py * oy);
+  const double cross = g[6] - sw * (px * oy - py * ox);
+  if (!(std::fabs(dot) + std::fabs(cross) > 0.0)) return Pose2{};
+  const double th = std::atan2(cross, dot);
+  const double c = std::cos(th), s = std::sin(th);
+  Pose2 t{ox - (c * px - s * py), oy - (s * px + c * py), th};
+  if (!(std::isfinite(t.x) && std::isfinite(t.y) && std::isfinite(t.theta))) return Pose2{};
+  return t;
+}
+
+/// T applied to pose p.
+Pose2 Apply(const Pose2& t, const Pose2& p) {
+  const double c = std::cos(t.theta), s = std::sin(t.theta);
+  Pose2 r{t.x + c * p.x - s * p.y, t.y + s * p.x + c * p.y, p.theta + t.theta};
+  r.theta = std::atan2(std::sin(r.theta), std::cos(r.theta));
+  return r;
+}
+
 Pose2 Compose(const Pose2& a, double dx, double dy, double dtheta) {
   const double c = std::cos(a.theta), s = std::sin(a.theta);
   Pose2 r{a.x + c * dx - s * dy, a.y + s * dx + c * dy, a.theta + dtheta};
@@ -68,6 +92,7 @@ struct BeaconSlam::Track {
   bool seeded = false;  ///< in every particle's map
   int hypotheses = 0;   ///< 2 while the mirror images are undecided in the odometry frame
   std::array<BeaconHypothesis, 2> mirrors{};  ///< the two images at seeding (odometry frame)
+  double seed_var = -1.0;  ///< odometry position variance at seeding; < 0: not trilaterated
   uint64_t ranges = 0;
   std::deque<RangeSample> samples;
 };
@@ -102,10 +127,6 @@ class BeaconSlam::Particles
   /// The range model in use: settings.range with sigma_m the current noise estimate.
   RangeModel model;
   RangeNoise noise;
-  /// False until the first beacon is in the maps: until then nothing can weight the particles,
-  /// so they all follow the odometry (no motion noise, no heading bias), and the map's frame is
-  /// the odometry's (the mean of the prior) instead of a random draw from it.
-  bool anchored = false;
 
   /// The new beacons' sigma floor at the current noise estimate.
   double SigmaFloor() const {
@@ -179,11 +200,6 @@ class BeaconSlam::Particles
     const double walk = settings.heading_bias.walk_sigma_rad_per_m * std::sqrt(ds);
     for (auto& part : m_particles) {
       ParticleState& p = *part.d;
-      if (!anchored) {
-        p.pose = Compose(p.pose, inc.x(), inc.y(), inc.phi());
-        store.Append(p.path, p.pose);
-        continue;
-      }
       const double dth = inc.phi() + Normal(s_th) + p.heading_bias * ds;
       p.pose = Compose(p.pose, inc.x() + Normal(s_xy), inc.y() + Normal(s_xy), dth);
       p.heading_bias += Normal(walk);
@@ -229,7 +245,6 @@ class BeaconSlam::Particles
     b.syy = d * sr + e * cr + floor2;
     b.hypothesis = static_cast<uint8_t>(k);
     store.Set(p.map, job.index, b, p.token);
-    anchored = true;
   }
 
  private:
@@ -244,6 +259,10 @@ class BeaconSlam::Particles
       store.GetMany(roots_, jobs[0].index, priors_);
     }
     const bool estimate = settings.noise.estimate;
+    // The sampled calibration's jitter (a kernel that keeps a static parameter from collapsing)
+    // is set at the prior range noise; the calibration's posterior narrows with the noise, so the
+    // jitter scales with the estimate.
+    const double jitter = estimate ? model.sigma_m / settings.range.sigma_m : 1.0;
     if (estimate) {
       double hi = -std::numeric_limits<double>::infinity(), sum = 0.0;
       for (const auto& part : m_particles) hi = std::max(hi, part.log_w);
@@ -273,8 +292,8 @@ class BeaconSlam::Particles
         }
         if (prior == nullptr) continue;
         if (cm.enabled && cm.sampled) {  // jitter of the particle's own constant calibration
-          p.cal.scale += Normal(cm.scale_walk_sigma);
-          p.cal.bias_m += Normal(cm.bias_walk_sigma_m);
+          p.cal.scale += Normal(cm.scale_walk_sigma * jitter);
+          p.cal.bias_m += Normal(cm.bias_walk_sigma_m * jitter);
         } else if (cm.enabled) {  // process noise of the calibration between range updates
           p.cal.s_ss += cm.scale_walk_sigma * cm.scale_walk_sigma;
           p.cal.s_bb += cm.bias_walk_sigma_m * cm.bias_walk_sigma_m;
@@ -438,7 +457,7 @@ void BeaconSlam::AddKnownBeacon(int32_t id, const BeaconHypothesis& b) {
     first = false;
     before = m;
     particles_->store.Set(m, index, beacon, shared_token_);
-    particles_->anchored = true;
+    known_beacons_ = true;
     after = m;
   }
 }
@@ -469,6 +488,19 @@ bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
   }
   ++counters_.odometry;
   odom_ = Compose(odom_, dx, dy, dtheta);
+  {
+    // How well the odometry alone knows this pose from the start, by the motion model: the
+    // weight of a beacon seeded here in the fit of the map to its seeds (Gauge()).
+    const MotionNoise& m = settings_.motion;
+    const double ds = std::hypot(dx, dy);
+    const double s_xy = m.sigma_xy_m + m.sigma_xy_per_m * ds;
+    const double s_th =
+        m.sigma_theta_rad + m.sigma_theta_per_rad * std::fabs(dtheta) + m.sigma_theta_per_m * ds;
+    const double bias = settings_.heading_bias.prior_sigma_rad_per_m * distance_m_;
+    odo_var_theta_ += s_th * s_th;
+    odo_var_xy_ += 2.0 * s_xy * s_xy + (odo_var_theta_ + bias * bias) * ds * ds;
+    distance_m_ += ds;
+  }
   path_utime_.push_back(utime);
   mrpt::obs::CActionCollection actions;
   mrpt::obs::CActionRobotMovement2D move;
@@ -556,6 +588,7 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
       t.seeded = true;
       t.hypotheses = job.result.count;
       t.mirrors = job.result.hypotheses;
+      t.seed_var = odo_var_xy_;
       if (t.hypotheses != 2) t.samples.clear();
       ++counters_.beacons_initialised;
     }
@@ -602,6 +635,7 @@ std::vector<BeaconEstimate> BeaconSlam::Map() const {
   const auto& ps = particles_->m_particles;
   const size_t best = particles_->Best();
   const std::vector<double> w = Weights();
+  const Pose2 gauge = Gauge();
   std::vector<BeaconEstimate> out;
   for (size_t index = 0; index < tracks_.size(); ++index) {
     const Track& t = *tracks_[index];
@@ -610,7 +644,13 @@ std::vector<BeaconEstimate> BeaconSlam::Map() const {
     e.ranges = t.ranges;
     const Beacon* b = particles_->store.Get(ps[best].d->map, static_cast<uint32_t>(index));
     if (b != nullptr) {
-      e.x = b->x, e.y = b->y, e.sxx = b->sxx, e.sxy = b->sxy, e.syy = b->syy;
+      // In the odometry-anchored frame: T b, T S T^T.
+      const Pose2 m = Apply(gauge, Pose2{b->x, b->y, 0.0});
+      const double c = std::cos(gauge.theta), s = std::sin(gauge.theta);
+      const double a = c * b->sxx - s * b->sxy, bb = c * b->sxy - s * b->syy;
+      const double d = s * b->sxx + c * b->sxy, f = s * b->sxy + c * b->syy;
+      e.x = m.x, e.y = m.y;
+      e.sxx = a * c - bb * s, e.sxy = a * s + bb * c, e.syy = d * s + f * c;
       if (t.hypotheses == 2) {
         for (size_t i = 0; i < ps.size(); ++i) {
           const Beacon* o = particles_->store.Get(ps[i].d->map, static_cast<uint32_t>(index));
@@ -634,14 +674,43 @@ std::vector<BeaconEstimate> BeaconSlam::Map() const {
   return out;
 }
 
-std::vector<Pose2> BeaconSlam::BestPath() const {
-  return particles_->store.Poses(particles_->m_particles[particles_->Best()].d->path);
+Pose2 BeaconSlam::Gauge() const {
+  gauge_ = Pose2{};
+  if (!settings_.anchor_to_odometry || known_beacons_) return gauge_;
+  const MapRoot& map = particles_->m_particles[particles_->Best()].d->map;
+  const double r2 = particles_->model.sigma_m * particles_->model.sigma_m;
+  std::array<double, 7> g{};
+  int n = 0;
+  for (size_t index = 0; index < tracks_.size(); ++index) {
+    const Track& t = *tracks_[index];
+    if (t.seed_var < 0.0) continue;
+    const Beacon* b = particles_->store.Get(map, static_cast<uint32_t>(index));
+    if (b == nullptr) continue;
+    const BeaconHypothesis& h = t.mirrors[b->hypothesis < 2 ? b->hypothesis : 0];
+    const double w = 1.0 / (0.5 * (h.sxx + h.syy) + t.seed_var + r2);
+    const double x = b->x, y = b->y, ox = h.x, oy = h.y;
+    g[0] += w, g[1] += w * x, g[2] += w * y, g[3] += w * ox, g[4] += w * oy;
+    g[5] += w * (x * ox + y * oy), g[6] += w * (x * oy - y * ox);
+    ++n;
+  }
+  if (n >= 2) gauge_ = FitGauge(g);
+  return gauge_;
 }
 
-Pose2 BeaconSlam::BestPose() const { return particles_->m_particles[particles_->Best()].d->pose; }
+std::vector<Pose2> BeaconSlam::BestPath() const {
+  std::vector<Pose2> path =
+      particles_->store.Poses(particles_->m_particles[particles_->Best()].d->path);
+  const Pose2 gauge = Gauge();
+  for (Pose2& p : path) p = Apply(gauge, p);
+  return path;
+}
+
+Pose2 BeaconSlam::BestPose() const {
+  return Apply(gauge_, particles_->m_particles[particles_->Best()].d->pose);
+}
 
 std::array<double, 9> BeaconSlam::PoseCovariance() const {
-  const Pose2 best = BestPose();
+  const Pose2 best = particles_->m_particles[particles_->Best()].d->pose;
   const std::vector<double> w = Weights();
   std::array<double, 9> c{};
   for (size_t i = 0; i < w.size(); ++i) {
@@ -652,7 +721,21 @@ std::array<double, 9> BeaconSlam::PoseCovariance() const {
       for (int k = 0; k < 3; ++k) c[3 * r + k] += w[i] * d[r] * d[k];
     }
   }
-  return c;
+  // In the frame of BestPose(): rotate the x-y rows and columns by the gauge.
+  const double th = gauge_.theta, cs = std::cos(th), sn = std::sin(th);
+  const double rot[9] = {cs, -sn, 0.0, sn, cs, 0.0, 0.0, 0.0, 1.0};
+  std::array<double, 9> t{}, out{};
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < 3; ++j) t[3 * r + k] += rot[3 * r + j] * c[3 * j + k];
+    }
+  }
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < 3; ++j) out[3 * r + k] += t[3 * r + j] * rot[3 * k + j];
+    }
+  }
+  return out;
 }
 
 RangeCalibration BeaconSlam::MeanCalibration() const {

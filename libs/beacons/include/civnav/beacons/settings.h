@@ -14,7 +14,8 @@
 //   [init]        min_samples = 8, max_samples = 60, min_baseline_m = 3, decide_chi2 = 9,
 //                 max_rms_sigma = 3, max_sigma_m = 3, max_outlier_fraction = 0.25,
 //                 sigma_floor_m = 0.3
-//   [map]         new_beacons = true, converged_sigma_m = 0.5, ambiguous_share = 0.05
+//   [map]         new_beacons = true, converged_sigma_m = 0.5, ambiguous_share = 0.05,
+//                 anchor_to_odometry = true
 #pragma once
 
 #include <cstdint>
@@ -65,7 +66,7 @@ struct CalibrationModel {
 /// range's likelihood and Kalman update, in the trilateration of new beacons (chi-square, RMS
 /// gate, covariance), and scales the new beacons' sigma floor (init_sigma_floor_m at sigma_m).
 struct RangeNoiseModel {
-  bool estimate = true;  ///< false: sigma_m is a constant
+  bool estimate = false;  ///< true: sigma_m is the estimate's start; false: a constant
   double prior_ranges = 5.0;
   double memory_ranges = 500.0;  ///< exponential window, in ranges
   double min_sigma_m = 0.01;
@@ -82,16 +83,19 @@ struct BeaconSlamSettings {
   HeadingBiasModel heading_bias;
   CalibrationModel calibration;
   TrilaterationOptions init{0.0, 0.5, 8, 3.0, 9.0, 3.0, 3.0, 30};
-  int init_max_samples = 60;        ///< sliding window of gathered ranges per beacon
+  int init_max_samples = 60;  ///< sliding window of gathered ranges per beacon
   /// Added (in quadrature) to a new beacon's sigma, at range noise range.sigma_m; with the noise
   /// estimated it scales with the estimate.
   double init_sigma_floor_m = 0.3;
-  bool new_beacons = true;          ///< false: ranges to beacons not in the map are counted, unused
+  bool new_beacons = true;  ///< false: ranges to beacons not in the map are counted, unused
   /// Localization only: beacons added as known (AddKnownBeacon) are never updated; their
   /// covariance still enters each range's innovation variance. Set by the program, not a key.
   bool fixed_beacons = false;
   double converged_sigma_m = 0.5;
   double ambiguous_share = 0.05;
+  /// Outputs in the frame fitted to the odometry (BeaconSlam::Gauge()); false: the best
+  /// particle's own frame.
+  bool anchor_to_odometry = true;
 
   /// Checks every field; the message names the field, its value and the rule.
   bool IsValid(std::string* error) const;

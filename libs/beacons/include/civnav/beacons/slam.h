@@ -88,6 +88,19 @@ class BeaconSlam {
   const BeaconSlamSettings& settings() const { return settings_; }
   size_t ParticleCount() const;
 
+  /// The rigid transform (rotation then translation) from the best particle's frame to the
+  /// odometry-anchored frame of the outputs. Range-only data cannot observe where the map and path
+  /// lie as a whole; in a particle filter map and path drift together once the first beacons are
+  /// in (a random walk of the motion noise that no range can see). What ties them to the known
+  /// start is the odometry: each trilaterated beacon's seed, fitted in the dead-reckoned frame.
+  /// The transform is the weighted least-squares fit of the best particle's beacons to their
+  /// seeds (the mirror image the particle holds), each weighted by 1 / (seed variance + the motion
+  /// model's variance of the dead-reckoned position at seeding + sigma^2); identity with fewer
+  /// than two seeded beacons, [map] anchor_to_odometry = false, or beacons added by
+  /// AddKnownBeacon (their frame is the site's). Map(), BestPath(), BestPose() and
+  /// PoseCovariance() are in that frame; Map() and BestPath() refit it, the other two use the
+  /// last fit (O(beacons), so not at every pose).
+  Pose2 Gauge() const;
   /// Every beacon ever ranged or added, by ID, from the highest-weight particle.
   std::vector<BeaconEstimate> Map() const;
   /// The highest-weight particle's path (one pose per odometry step, the initial pose first) and
@@ -124,6 +137,11 @@ class BeaconSlam {
   std::vector<std::pair<int32_t, uint32_t>> index_of_;
   std::vector<std::unique_ptr<Track>> tracks_;
   Pose2 odom_;  ///< dead-reckoned pose from the raw increments (map frame at start)
+  /// The motion model's variance of the dead-reckoned pose from the start (heading; position),
+  /// and the distance travelled: the weights of the rigid fit of the path to the odometry.
+  double odo_var_theta_ = 0.0, odo_var_xy_ = 0.0, distance_m_ = 0.0;
+  bool known_beacons_ = false;  ///< AddKnownBeacon fixed the map's frame: no gauge fit
+  mutable Pose2 gauge_;         ///< the last Gauge() (BestPose and PoseCovariance use it)
   std::vector<int64_t> path_utime_;
   double last_ess_ = 1.0;
   uint32_t shared_token_ = 0;  ///< owner of the nodes AddKnownBeacon writes for every particle
