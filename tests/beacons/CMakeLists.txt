@@ -1,4 +1,4 @@
-foreach(t store range_model trilateration slam calibration settings tags)
+foreach(t store range_model trilateration slam calibration settings tags noise)
   civnav_add_test(beacons_${t}_test SOURCES ${t}_test.cpp DEPS civnav::beacons)
 endforeach()
 target_link_libraries(beacons_slam_test PRIVATE mrpt::bayes mrpt::random)  # MRPT's systematic resampling

@@ -88,30 +88,27 @@ RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeM
   return u;
 }
 
-double ExpectedNoiseSquare(double nu, double Z, double sigma_m) {
-  const double s2 = sigma_m * sigma_m;
-  if (!(Z > 0.0) || !std::isfinite(nu)) return s2;
-  const double g = s2 / std::max(Z, s2);  // the noise's share of the innovation variance
-  return g * g * nu * nu + s2 - g * s2;
-}
-
-RangeNoise::RangeNoise(double prior_sigma_m, double prior_weight, double memory, double min_m,
+RangeNoise::RangeNoise(double prior_sigma_m, double prior_ranges, double memory, double min_m,
                        double max_m)
-    : sum_e_(prior_weight * prior_sigma_m * prior_sigma_m),
-      sum_w_(prior_weight),
-      forget_(memory > 1.0 ? 1.0 - 1.0 / memory : 0.0),
+    : memory_(static_cast<size_t>(std::max(memory, 1.0))),
+      prior_(static_cast<size_t>(std::max(prior_ranges, 1.0))),
       min_(min_m),
       max_(max_m),
       sigma_(std::clamp(prior_sigma_m, min_m, max_m)) {}
 
-void RangeNoise::Add(double e2, double w) {
-  if (!(std::isfinite(e2) && e2 >= 0.0 && std::isfinite(w) && w > 0.0)) return;
-  w = std::min(w, 1.0);
-  // Forget in proportion to the weight added: `memory` is counted in whole ranges.
-  const double f = std::pow(forget_, w);
-  sum_e_ = f * sum_e_ + w * e2;
-  sum_w_ = f * sum_w_ + w;
-  if (sum_w_ > 0.0) sigma_ = std::clamp(std::sqrt(sum_e_ / sum_w_), min_, max_);
+void RangeNoise::Add(double a) {
+  if (!(std::isfinite(a) && a >= 0.0)) return;
+  if (window_.size() < memory_) {
+    window_.push_back(a);
+  } else {
+    window_[next_] = a;
+    next_ = (next_ + 1) % memory_;
+  }
+  if (window_.size() < prior_) return;
+  scratch_ = window_;
+  const auto mid = scratch_.begin() + static_cast<std::ptrdiff_t>(scratch_.size() / 2);
+  std::nth_element(scratch_.begin(), mid, scratch_.end());
+  sigma_ = std::clamp(1.4826 * *mid, min_, max_);
 }
 
 }  // namespace civnav::beacons

@@ -133,10 +133,10 @@ class BeaconSlam::Particles
     const double f = settings.init_sigma_floor_m;
     return settings.noise.estimate ? f * model.sigma_m / settings.range.sigma_m : f;
   }
-  /// Adds `e2` (m^2), `weight` ranges' worth, to the noise estimate.
-  void AddNoise(double e2, double weight) {
+  /// Adds `count` absolute noise values `a` (m) to the noise estimate.
+  void AddNoise(double a, int count) {
     if (!settings.noise.estimate) return;
-    for (; weight > 0.0; weight -= 1.0) noise.Add(e2, std::min(weight, 1.0));
+    for (int k = 0; k < count; ++k) noise.Add(a);
     model.sigma_m = noise.sigma_m();
   }
 
@@ -302,10 +302,11 @@ class BeaconSlam::Particles
         const RangeUpdate u =
             UpdateBeacon(b, p.pose, obs.sensedData[j].sensedDistance, model, p.cal);
         log_w += u.log_likelihood;
-        if (estimate && std::isfinite(u.log_likelihood)) {
-          const double r = w_[i] * u.inlier_prob;
-          noise_e_[j] += r * ExpectedNoiseSquare(u.innovation_m, u.innovation_var, model.sigma_m);
-          noise_w_[j] += r;
+        if (estimate && std::isfinite(u.log_likelihood) && u.innovation_var > 0.0) {
+          // The noise's share g of the innovation, weighted over the particles.
+          const double g = model.sigma_m * model.sigma_m / u.innovation_var;
+          noise_e_[j] += w_[i] * g * std::fabs(u.innovation_m);
+          noise_w_[j] += w_[i] * g;
         }
         if (u.applied) {
           if (!settings.fixed_beacons) store.Set(p.map, job.index, b, p.token);
@@ -318,7 +319,8 @@ class BeaconSlam::Particles
     }
     if (estimate) {  // after all particles: the step's ranges all used the same sigma
       for (size_t j = 0; j < jobs.size(); ++j) {
-        if (noise_w_[j] > 0.0) noise.Add(noise_e_[j] / noise_w_[j], noise_w_[j]);
+        // Only ranges to beacons known better than the noise (mean share above 1/2) say much.
+        if (noise_w_[j] > 0.5) noise.Add(noise_e_[j] / noise_w_[j]);
       }
       model.sigma_m = noise.sigma_m();
     }
@@ -576,10 +578,11 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
           job.result.status != TrilaterationStatus::kAmbiguous) {
         continue;  // still gathering
       }
-      // The fit's residuals are ranges too: chi2 sigma^2 / (n - 2) with n - 2 degrees of freedom.
+      // The fit's residuals are ranges too: RMS sigma sqrt(chi2 / (n - 2)), n - 2 of them.
       const int dof = static_cast<int>(t.samples.size()) - job.result.dropped - 2;
       if (dof > 0) {
-        particles_->AddNoise(job.result.hypotheses[0].chi2 * init.sigma_m * init.sigma_m / dof,
+        // As absolute values: the median of |eps| is 0.6745 sigma.
+        particles_->AddNoise(0.6745 * init.sigma_m * std::sqrt(job.result.hypotheses[0].chi2 / dof),
                              dof);
         init.sigma_m = particles_->model.sigma_m;
       }

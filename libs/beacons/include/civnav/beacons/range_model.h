@@ -12,6 +12,9 @@
 // more likely an inlier than an outlier (posterior inlier probability >= 0.5).
 #pragma once
 
+#include <cstddef>
+#include <vector>
+
 #include "civnav/beacons/store.h"
 
 namespace civnav::beacons {
@@ -60,29 +63,26 @@ double RangeLogLikelihood(double nu, double Z, const RangeModel& m, double* inli
 RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeModel& m,
                          RangeCalibration& cal);
 
-/// The line-of-sight noise's share of one range: E[eps^2 | nu] for the Gaussian component of the
-/// innovation nu = eps + (beacon and calibration part), eps ~ N(0, sigma^2), Z = var(nu):
-/// sigma^4 nu^2 / Z^2 + sigma^2 - sigma^4 / Z (the E step of EM for a variance component; it is
-/// sigma^2 when the beacon is so uncertain that the range says nothing of the noise).
-double ExpectedNoiseSquare(double nu, double Z, double sigma_m);
-
-/// Online estimate of the line-of-sight range noise sigma (one for all beacons): stochastic EM
-/// with forgetting. Each range adds ExpectedNoiseSquare with the weight of its posterior inlier
-/// probability (so outliers, which the uniform component explains, do not inflate it); the
-/// estimate is sqrt(sum_e / sum_w) over an exponential window of `memory` weight units, started
-/// from `prior_weight` pseudo-ranges at the prior sigma, clamped to [min_m, max_m].
+/// Online estimate of the line-of-sight range noise sigma (one for all beacons), robust to
+/// outliers: 1.4826 times the median of the last `memory` absolute noise values |eps| (each the
+/// noise's share of one range's innovation, from ranges to beacons known better than the noise),
+/// clamped to [min_m, max_m]; the prior sigma until `prior_ranges` values are in. A median is not
+/// moved by NLOS readings below half of the window, and has no fixed point at a wrong sigma (the
+/// mixture's EM, weighting ranges by their inlier probability, locks onto a wide Gaussian when it
+/// starts wide among many NLOS ranges: measured in tests/beacons/noise_test.cpp).
 class RangeNoise {
  public:
   RangeNoise() = default;
-  RangeNoise(double prior_sigma_m, double prior_weight, double memory, double min_m, double max_m);
-  /// One range's E-step value `e2` (m^2) with weight `w` in [0, 1]; non-finite input is ignored.
-  void Add(double e2, double w);
+  RangeNoise(double prior_sigma_m, double prior_ranges, double memory, double min_m, double max_m);
+  /// One absolute noise value (m); non-finite or negative input is ignored.
+  void Add(double abs_noise_m);
   double sigma_m() const { return sigma_; }
-  double weight() const { return sum_w_; }  ///< effective number of ranges behind the estimate
+  size_t count() const { return window_.size(); }
 
  private:
-  double sum_e_ = 0.0, sum_w_ = 0.0;
-  double forget_ = 1.0, min_ = 0.0, max_ = 0.0, sigma_ = 0.1;
+  std::vector<double> window_, scratch_;
+  size_t next_ = 0, memory_ = 1, prior_ = 1;
+  double min_ = 0.0, max_ = 0.0, sigma_ = 0.1;
 };
 
 }  // namespace civnav::beacons
