@@ -93,6 +93,7 @@ struct BeaconSlam::Track {
   int hypotheses = 0;   ///< 2 while the mirror images are undecided in the odometry frame
   std::array<BeaconHypothesis, 2> mirrors{};  ///< the two images at seeding (odometry frame)
   double seed_var = -1.0;  ///< odometry position variance at seeding; < 0: not trilaterated
+  Pose2 seed_odom;         ///< dead-reckoned pose at seeding
   uint64_t ranges = 0;
   std::deque<RangeSample> samples;
 };
@@ -592,6 +593,7 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
       t.hypotheses = job.result.count;
       t.mirrors = job.result.hypotheses;
       t.seed_var = odo_var_xy_;
+      t.seed_odom = odom_;
       if (t.hypotheses != 2) t.samples.clear();
       ++counters_.beacons_initialised;
     }
@@ -680,7 +682,8 @@ std::vector<BeaconEstimate> BeaconSlam::Map() const {
 Pose2 BeaconSlam::Gauge() const {
   gauge_ = Pose2{};
   if (!settings_.anchor_to_odometry || known_beacons_) return gauge_;
-  const MapRoot& map = particles_->m_particles[particles_->Best()].d->map;
+  const ParticleState& best = *particles_->m_particles[particles_->Best()].d;
+  const MapRoot& map = best.map;
   const double r2 = particles_->model.sigma_m * particles_->model.sigma_m;
   std::array<double, 7> g{};
   int n = 0;
@@ -691,7 +694,15 @@ Pose2 BeaconSlam::Gauge() const {
     if (b == nullptr) continue;
     const BeaconHypothesis& h = t.mirrors[b->hypothesis < 2 ? b->hypothesis : 0];
     const double w = 1.0 / (0.5 * (h.sxx + h.syy) + t.seed_var + r2);
-    const double x = b->x, y = b->y, ox = h.x, oy = h.y;
+    // The seed was fitted to the raw ranges: moved along the ray from the robot to the range the
+    // particle's calibration gives, as Seed() does.
+    double ox = h.x, oy = h.y;
+    const double rx = h.x - t.seed_odom.x, ry = h.y - t.seed_odom.y, d = std::hypot(rx, ry);
+    if (settings_.calibration.enabled && best.cal.scale > 0.0 && d > 1e-6) {
+      const double dc = (d - best.cal.bias_m) / best.cal.scale;
+      if (dc > 0.0) ox = t.seed_odom.x + rx * dc / d, oy = t.seed_odom.y + ry * dc / d;
+    }
+    const double x = b->x, y = b->y;
     g[0] += w, g[1] += w * x, g[2] += w * y, g[3] += w * ox, g[4] += w * oy;
     g[5] += w * (x * ox + y * oy), g[6] += w * (x * oy - y * ox);
     ++n;

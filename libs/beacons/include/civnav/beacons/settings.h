@@ -3,7 +3,7 @@
 // Sections and keys of config/beacon_slam.ini (every key optional; the defaults are below):
 //   [particles]   count = 100, seed = 1, resample_beta = 0.5 (resample when N_eff/N < beta: eq. 8)
 //   [range]       dz_m = 0, sigma_m = 0.5, outlier_prob = 0.05, max_range_m = 150,
-//                 estimate_sigma = true, sigma_prior_ranges = 5, sigma_memory_ranges = 500,
+//                 estimate_sigma = false, sigma_prior_ranges = 5, sigma_memory_ranges = 500,
 //                 sigma_min_m = 0.01, sigma_max_m = 2
 //   [motion]      sigma_xy_per_m = 0.02, sigma_xy_m = 0.002, sigma_theta_per_rad = 0.02,
 //                 sigma_theta_per_m = 0.002, sigma_theta_rad = 0.0005, max_step_m = 5,
@@ -15,7 +15,7 @@
 //                 max_rms_sigma = 3, max_sigma_m = 3, max_outlier_fraction = 0.25,
 //                 sigma_floor_m = 0.3
 //   [map]         new_beacons = true, converged_sigma_m = 0.5, ambiguous_share = 0.05,
-//                 anchor_to_odometry = true
+//                 anchor_to_odometry = false
 #pragma once
 
 #include <cstdint>
@@ -95,7 +95,7 @@ struct BeaconSlamSettings {
   double ambiguous_share = 0.05;
   /// Outputs in the frame fitted to the odometry (BeaconSlam::Gauge()); false: the best
   /// particle's own frame.
-  bool anchor_to_odometry = true;
+  bool anchor_to_odometry = false;
 
   /// Checks every field; the message names the field, its value and the rule.
   bool IsValid(std::string* error) const;
