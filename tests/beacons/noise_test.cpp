@@ -72,7 +72,7 @@ TEST(RangeNoise, AnOutlierBurstDoesNotInflateTheEstimate) {
     if (i == 1199) EXPECT_LT(n.sigma_m(), 0.05 * 2.2);
   }
   EXPECT_NEAR(n.sigma_m(), 0.05, 0.005);
-  // Through the filter 15 % NLOS ranges do inflate it (measured: 0.233 against 0.116 m clean,
+  // Through the filter 15 % NLOS ranges do inflate it (measured: 0.233 against 0.089 m clean,
   // since NLOS ranges also displace the beacons), but it stays far below the outliers' scale.
   const double clean = Estimate(0.05, 0.0, 31), nlos = Estimate(0.05, 0.15, 31);
   EXPECT_LT(nlos, 3.0 * clean);

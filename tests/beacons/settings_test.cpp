@@ -58,6 +58,30 @@ TEST(BeaconSlamSettings, ValuesAreReadAndPassedOn) {
   EXPECT_EQ(s.init.min_samples, 5);
 }
 
+TEST(BeaconSlamSettings, NoiseEstimateAndOutputFrameKeys) {
+  const Config c = Config::FromString(
+      "[range]\nestimate_sigma = true\nsigma_prior_ranges = 9\nsigma_memory_ranges = 50\n"
+      "sigma_min_m = 0.02\nsigma_max_m = 1.5\n[map]\nanchor_to_odometry = true\n");
+  const BeaconSlamSettings s = LoadBeaconSlamSettings(c);
+  EXPECT_TRUE(s.noise.estimate);
+  EXPECT_EQ(s.noise.prior_ranges, 9.0);
+  EXPECT_EQ(s.noise.memory_ranges, 50.0);
+  EXPECT_EQ(s.noise.min_sigma_m, 0.02);
+  EXPECT_EQ(s.noise.max_sigma_m, 1.5);
+  EXPECT_TRUE(s.anchor_to_odometry);
+  const BeaconSlamSettings d;  // both off by default
+  EXPECT_FALSE(d.noise.estimate);
+  EXPECT_FALSE(d.anchor_to_odometry);
+  EXPECT_EQ(ErrorOf("[range]\nsigma_min_m = 0.5\nsigma_max_m = 0.1\n")
+                .rfind("b.ini: [range] sigma_max_m:", 0),
+            0u);
+  BeaconSlamSettings bad;
+  bad.noise.memory_ranges = 0.5;
+  std::string error;
+  EXPECT_FALSE(bad.IsValid(&error));
+  EXPECT_NE(error.find("noise.memory_ranges"), std::string::npos);
+}
+
 TEST(BeaconSlamSettings, MistakesNameFileSectionAndKey) {
   EXPECT_EQ(ErrorOf("[particles]\ncount = 0\n").rfind("b.ini: [particles] count:", 0), 0u);
   EXPECT_EQ(ErrorOf("[range]\nsigma_m = -1\n").rfind("b.ini: [range] sigma_m:", 0), 0u);

@@ -80,6 +80,36 @@ TEST(BeaconSlam, MapsFourBeaconsOnASimulatedRun) {
   EXPECT_EQ(slam.BestPath().size(), slam.counters().odometry + 1);
 }
 
+TEST(BeaconSlam, OdometryAnchoredFrameIsARigidMotionOfTheMap) {
+  // [map] anchor_to_odometry moves map and path together: the same run, the same seed, the same
+  // beacon-to-beacon distances, and a frame no farther from the truth's (the simulated odometry
+  // is good; the start pose is the truth's).
+  const auto beacons = FourBeacons();
+  const auto run = testing::Simulate(beacons, SimOptions{});
+  BeaconSlamSettings on = Settings();
+  on.anchor_to_odometry = true;
+  BeaconSlam a(Settings()), b(on);
+  testing::Feed(a, run);
+  testing::Feed(b, run);
+  const auto ma = a.Map(), mb = b.Map();
+  ASSERT_EQ(ma.size(), 4u);
+  ASSERT_EQ(mb.size(), 4u);
+  const Pose2 g = b.Gauge();
+  EXPECT_GT(std::fabs(g.x) + std::fabs(g.y) + std::fabs(g.theta), 0.0);
+  EXPECT_EQ(a.Gauge().x, 0.0);
+  for (size_t i = 0; i < 4; ++i) {
+    for (size_t j = i + 1; j < 4; ++j) {
+      EXPECT_NEAR(std::hypot(ma[i].x - ma[j].x, ma[i].y - ma[j].y),
+                  std::hypot(mb[i].x - mb[j].x, mb[i].y - mb[j].y), 1e-9);
+    }
+  }
+  const auto pa = a.BestPath(), pb = b.BestPath();
+  ASSERT_EQ(pa.size(), pb.size());
+  EXPECT_NEAR(std::hypot(pa[10].x - pa.back().x, pa[10].y - pa.back().y),
+              std::hypot(pb[10].x - pb.back().x, pb[10].y - pb.back().y), 1e-9);
+  EXPECT_LE(MaxError(b, beacons), MaxError(a, beacons) + 0.02);
+}
+
 TEST(BeaconSlam, SameSeedSameResult) {
   const auto run = testing::Simulate(FourBeacons(), SimOptions{});
   BeaconSlam a(Settings(50)), b(Settings(50));
