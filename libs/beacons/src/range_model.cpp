@@ -1,5 +1,6 @@
 #include "civnav/beacons/range_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -85,6 +86,29 @@ RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeM
   ++b.updates;
   u.applied = true;
   return u;
+}
+
+RangeNoise::RangeNoise(double prior_sigma_m, double prior_ranges, double memory, double min_m,
+                       double max_m)
+    : memory_(static_cast<size_t>(std::max(memory, 1.0))),
+      prior_(static_cast<size_t>(std::max(prior_ranges, 1.0))),
+      min_(min_m),
+      max_(max_m),
+      sigma_(std::clamp(prior_sigma_m, min_m, max_m)) {}
+
+void RangeNoise::Add(double a) {
+  if (!(std::isfinite(a) && a >= 0.0)) return;
+  if (window_.size() < memory_) {
+    window_.push_back(a);
+  } else {
+    window_[next_] = a;
+    next_ = (next_ + 1) % memory_;
+  }
+  if (window_.size() < prior_) return;
+  scratch_ = window_;
+  const auto mid = scratch_.begin() + static_cast<std::ptrdiff_t>(scratch_.size() / 2);
+  std::nth_element(scratch_.begin(), mid, scratch_.end());
+  sigma_ = std::clamp(1.4826 * *mid, min_, max_);
 }
 
 }  // namespace civnav::beacons

@@ -43,6 +43,30 @@ struct ParticleState {
   RangeCalibration cal;
 };
 
+/// The rigid transform T (a pose: rotation theta, then translation) minimising
+/// sum w |T p - o|^2 from the sums g = (w, w p, w o, w p.o, w p x o); identity without data.
+Pose2 FitGauge(const std::array<double, 7>& g) {
+  const double sw = g[0];
+  if (!(sw > 0.0)) return Pose2{};
+  const double px = g[1] / sw, py = g[2] / sw, ox = g[3] / sw, oy = g[4] / sw;
+  const double dot = g[5] - sw * (px * ox + py * oy);
+  const double cross = g[6] - sw * (px * oy - py * ox);
+  if (!(std::fabs(dot) + std::fabs(cross) > 0.0)) return Pose2{};
+  const double th = std::atan2(cross, dot);
+  const double c = std::cos(th), s = std::sin(th);
+  Pose2 t{ox - (c * px - s * py), oy - (s * px + c * py), th};
+  if (!(std::isfinite(t.x) && std::isfinite(t.y) && std::isfinite(t.theta))) return Pose2{};
+  return t;
+}
+
+/// T applied to pose p.
+Pose2 Apply(const Pose2& t, const Pose2& p) {
+  const double c = std::cos(t.theta), s = std::sin(t.theta);
+  Pose2 r{t.x + c * p.x - s * p.y, t.y + s * p.x + c * p.y, p.theta + t.theta};
+  r.theta = std::atan2(std::sin(r.theta), std::cos(r.theta));
+  return r;
+}
+
 Pose2 Compose(const Pose2& a, double dx, double dy, double dtheta) {
   const double c = std::cos(a.theta), s = std::sin(a.theta);
   Pose2 r{a.x + c * dx - s * dy, a.y + s * dx + c * dy, a.theta + dtheta};
@@ -68,6 +92,8 @@ struct BeaconSlam::Track {
   bool seeded = false;  ///< in every particle's map
   int hypotheses = 0;   ///< 2 while the mirror images are undecided in the odometry frame
   std::array<BeaconHypothesis, 2> mirrors{};  ///< the two images at seeding (odometry frame)
+  double seed_var = -1.0;  ///< odometry position variance at seeding; < 0: not trilaterated
+  Pose2 seed_odom;         ///< dead-reckoned pose at seeding
   uint64_t ranges = 0;
   std::deque<RangeSample> samples;
 };
@@ -81,7 +107,14 @@ class BeaconSlam::Particles
       BeaconSlam::Particles, mrpt::bayes::CParticleFilterData<ParticleState>::CParticleList>;
 
   Particles(const BeaconSlamSettings& s, Counters& counters)
-      : settings(s), counters(counters), rng(s.seed) {}
+      : settings(s),
+        counters(counters),
+        rng(s.seed),
+        model(s.range),
+        noise(s.range.sigma_m, s.noise.prior_ranges, s.noise.memory_ranges, s.noise.min_sigma_m,
+              s.noise.max_sigma_m) {
+    if (s.noise.estimate) model.sigma_m = noise.sigma_m();
+  }
 
   const BeaconSlamSettings& settings;
   Counters& counters;
@@ -90,6 +123,23 @@ class BeaconSlam::Particles
   std::vector<RangeJob> jobs;          ///< this step's ranges (the observation carries the same)
   std::vector<MapRoot> roots_;         ///< scratch of Update
   std::vector<const Beacon*> priors_;  ///< scratch of Update
+  std::vector<double> w_;              ///< scratch of Update: normalised weights before it
+  std::vector<double> noise_e_, noise_w_;  ///< scratch of Update: per range, E-step sums
+  /// The range model in use: settings.range with sigma_m the current noise estimate.
+  RangeModel model;
+  RangeNoise noise;
+
+  /// The new beacons' sigma floor at the current noise estimate.
+  double SigmaFloor() const {
+    const double f = settings.init_sigma_floor_m;
+    return settings.noise.estimate ? f * model.sigma_m / settings.range.sigma_m : f;
+  }
+  /// Adds `count` absolute noise values `a` (m) to the noise estimate.
+  void AddNoise(double a, int count) {
+    if (!settings.noise.estimate) return;
+    for (int k = 0; k < count; ++k) noise.Add(a);
+    model.sigma_m = noise.sigma_m();
+  }
 
   double Normal(double sigma) {
     if (!(sigma > 0.0)) return 0.0;
@@ -193,7 +243,8 @@ class BeaconSlam::Particles
     // R S R^T
     const double a = cr * h.sxx - sr * h.sxy, bb = cr * h.sxy - sr * h.syy;
     const double d = sr * h.sxx + cr * h.sxy, e = sr * h.sxy + cr * h.syy;
-    const double floor2 = settings.init_sigma_floor_m * settings.init_sigma_floor_m + grow2;
+    const double floor = SigmaFloor();
+    const double floor2 = floor * floor + grow2;
     b.sxx = a * cr - bb * sr + floor2;
     b.sxy = a * sr + bb * cr;
     b.syy = d * sr + e * cr + floor2;
@@ -212,6 +263,23 @@ class BeaconSlam::Particles
       for (const auto& part : m_particles) roots_.push_back(part.d->map);
       store.GetMany(roots_, jobs[0].index, priors_);
     }
+    const bool estimate = settings.noise.estimate;
+    // The sampled calibration's jitter (a kernel that keeps a static parameter from collapsing)
+    // is set at the prior range noise; the calibration's posterior narrows with the noise, so the
+    // jitter scales with the estimate.
+    const double jitter = estimate ? model.sigma_m / settings.range.sigma_m : 1.0;
+    if (estimate) {
+      double hi = -std::numeric_limits<double>::infinity(), sum = 0.0;
+      for (const auto& part : m_particles) hi = std::max(hi, part.log_w);
+      w_.resize(m_particles.size());
+      for (size_t i = 0; i < m_particles.size(); ++i) {
+        w_[i] = std::isfinite(hi) ? std::exp(m_particles[i].log_w - hi) : 1.0;
+        sum += w_[i];
+      }
+      for (double& w : w_) w /= sum;
+      noise_e_.assign(jobs.size(), 0.0);
+      noise_w_.assign(jobs.size(), 0.0);
+    }
     for (size_t i = 0; i < m_particles.size(); ++i) {
       ParticleState& p = *m_particles[i].d;
       double log_w = 0.0;
@@ -229,16 +297,22 @@ class BeaconSlam::Particles
         }
         if (prior == nullptr) continue;
         if (cm.enabled && cm.sampled) {  // jitter of the particle's own constant calibration
-          p.cal.scale += Normal(cm.scale_walk_sigma);
-          p.cal.bias_m += Normal(cm.bias_walk_sigma_m);
+          p.cal.scale += Normal(cm.scale_walk_sigma * jitter);
+          p.cal.bias_m += Normal(cm.bias_walk_sigma_m * jitter);
         } else if (cm.enabled) {  // process noise of the calibration between range updates
           p.cal.s_ss += cm.scale_walk_sigma * cm.scale_walk_sigma;
           p.cal.s_bb += cm.bias_walk_sigma_m * cm.bias_walk_sigma_m;
         }
         Beacon b = *prior;
         const RangeUpdate u =
-            UpdateBeacon(b, p.pose, obs.sensedData[j].sensedDistance, settings.range, p.cal);
+            UpdateBeacon(b, p.pose, obs.sensedData[j].sensedDistance, model, p.cal);
         log_w += u.log_likelihood;
+        if (estimate && std::isfinite(u.log_likelihood) && u.innovation_var > 0.0) {
+          // The noise's share g of the innovation, weighted over the particles.
+          const double g = model.sigma_m * model.sigma_m / u.innovation_var;
+          noise_e_[j] += w_[i] * g * std::fabs(u.innovation_m);
+          noise_w_[j] += w_[i] * g;
+        }
         if (u.applied) {
           if (!settings.fixed_beacons) store.Set(p.map, job.index, b, p.token);
         } else {
@@ -247,6 +321,13 @@ class BeaconSlam::Particles
       }
       m_particles[i].log_w += log_w;
       if (std::isfinite(m_particles[i].log_w)) max_w = std::max(max_w, m_particles[i].log_w);
+    }
+    if (estimate) {  // after all particles: the step's ranges all used the same sigma
+      for (size_t j = 0; j < jobs.size(); ++j) {
+        // Only ranges to beacons known better than the noise (mean share above 1/2) say much.
+        if (noise_w_[j] > 0.5) noise.Add(noise_e_[j] / noise_w_[j]);
+      }
+      model.sigma_m = noise.sigma_m();
     }
     // Keep MRPT's normalisation finite: no NaN or -inf weight ever reaches it.
     if (!std::isfinite(max_w)) {
@@ -383,6 +464,7 @@ void BeaconSlam::AddKnownBeacon(int32_t id, const BeaconHypothesis& b) {
     first = false;
     before = m;
     particles_->store.Set(m, index, beacon, shared_token_);
+    known_beacons_ = true;
     after = m;
   }
 }
@@ -413,6 +495,19 @@ bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
   }
   ++counters_.odometry;
   odom_ = Compose(odom_, dx, dy, dtheta);
+  {
+    // How well the odometry alone knows this pose from the start, by the motion model: the
+    // weight of a beacon seeded here in the fit of the map to its seeds (Gauge()).
+    const MotionNoise& m = settings_.motion;
+    const double ds = std::hypot(dx, dy);
+    const double s_xy = m.sigma_xy_m + m.sigma_xy_per_m * ds;
+    const double s_th =
+        m.sigma_theta_rad + m.sigma_theta_per_rad * std::fabs(dtheta) + m.sigma_theta_per_m * ds;
+    const double bias = settings_.heading_bias.prior_sigma_rad_per_m * distance_m_;
+    odo_var_theta_ += s_th * s_th;
+    odo_var_xy_ += 2.0 * s_xy * s_xy + (odo_var_theta_ + bias * bias) * ds * ds;
+    distance_m_ += ds;
+  }
   path_utime_.push_back(utime);
   // A step with an action and no observation, without MRPT's CParticleFilter::executeOn: the
   // weights do not change, so its normalisation is a no-op (the last observation step left the
@@ -430,6 +525,9 @@ bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
 
 int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
   std::vector<RangeJob> jobs;
+  // New beacons are fitted with the current noise estimate (chi-square, RMS gate, covariance).
+  TrilaterationOptions init = settings_.init;
+  init.sigma_m = particles_->model.sigma_m;
   auto obs = std::make_shared<mrpt::obs::CObservationBeaconRanges>();
   int used = 0;
   for (const RangeReading& r : ranges) {
@@ -463,7 +561,7 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
       }
       // Overriding the particles' choice needs a stronger decision than initialising: 4x the gap
       // (with 15 % NLOS ranges the plain gap can pick the wrong image: HeavyTailsSurvive...).
-      TrilaterationOptions strict = settings_.init;
+      TrilaterationOptions strict = init;
       strict.decide_chi2 *= 4.0;
       const TrilaterationResult d =
           Trilaterate(std::vector<RangeSample>(t.samples.begin(), t.samples.end()), strict);
@@ -484,17 +582,26 @@ int BeaconSlam::Ranges(int64_t utime, const std::vector<RangeReading>& ranges) {
       while (static_cast<int>(t.samples.size()) > settings_.init_max_samples) {
         t.samples.pop_front();
       }
-      job.result =
-          Trilaterate(std::vector<RangeSample>(t.samples.begin(), t.samples.end()), settings_.init);
+      job.result = Trilaterate(std::vector<RangeSample>(t.samples.begin(), t.samples.end()), init);
       if (job.result.status != TrilaterationStatus::kUnique &&
           job.result.status != TrilaterationStatus::kAmbiguous) {
         continue;  // still gathering
+      }
+      // The fit's residuals are ranges too: RMS sigma sqrt(chi2 / (n - 2)), n - 2 of them.
+      const int dof = static_cast<int>(t.samples.size()) - job.result.dropped - 2;
+      if (dof > 0) {
+        // As absolute values: the median of |eps| is 0.6745 sigma.
+        particles_->AddNoise(0.6745 * init.sigma_m * std::sqrt(job.result.hypotheses[0].chi2 / dof),
+                             dof);
+        init.sigma_m = particles_->model.sigma_m;
       }
       job.init = true;
       job.odom = odom_;
       t.seeded = true;
       t.hypotheses = job.result.count;
       t.mirrors = job.result.hypotheses;
+      t.seed_var = odo_var_xy_;
+      t.seed_odom = odom_;
       if (t.hypotheses != 2) t.samples.clear();
       ++counters_.beacons_initialised;
     }
@@ -551,6 +658,7 @@ std::vector<BeaconEstimate> BeaconSlam::Map() const {
   const WeightCache& cache = CachedWeights();
   const size_t best = cache.best;
   const std::vector<double>& w = cache.w;
+  const Pose2 gauge = Gauge();
   std::vector<BeaconEstimate> out;
   for (size_t index = 0; index < tracks_.size(); ++index) {
     const Track& t = *tracks_[index];
@@ -559,7 +667,13 @@ std::vector<BeaconEstimate> BeaconSlam::Map() const {
     e.ranges = t.ranges;
     const Beacon* b = particles_->store.Get(ps[best].d->map, static_cast<uint32_t>(index));
     if (b != nullptr) {
-      e.x = b->x, e.y = b->y, e.sxx = b->sxx, e.sxy = b->sxy, e.syy = b->syy;
+      // In the odometry-anchored frame: T b, T S T^T.
+      const Pose2 m = Apply(gauge, Pose2{b->x, b->y, 0.0});
+      const double c = std::cos(gauge.theta), s = std::sin(gauge.theta);
+      const double a = c * b->sxx - s * b->sxy, bb = c * b->sxy - s * b->syy;
+      const double d = s * b->sxx + c * b->sxy, f = s * b->sxy + c * b->syy;
+      e.x = m.x, e.y = m.y;
+      e.sxx = a * c - bb * s, e.sxy = a * s + bb * c, e.syy = d * s + f * c;
       if (t.hypotheses == 2) {
         for (size_t i = 0; i < ps.size(); ++i) {
           const Beacon* o = particles_->store.Get(ps[i].d->map, static_cast<uint32_t>(index));
@@ -583,14 +697,52 @@ std::vector<BeaconEstimate> BeaconSlam::Map() const {
   return out;
 }
 
-std::vector<Pose2> BeaconSlam::BestPath() const {
-  return particles_->store.Poses(particles_->m_particles[CachedWeights().best].d->path);
+Pose2 BeaconSlam::Gauge() const {
+  gauge_ = Pose2{};
+  if (!settings_.anchor_to_odometry || known_beacons_) return gauge_;
+  const ParticleState& best = *particles_->m_particles[CachedWeights().best].d;
+  const MapRoot& map = best.map;
+  const double r2 = particles_->model.sigma_m * particles_->model.sigma_m;
+  std::array<double, 7> g{};
+  int n = 0;
+  for (size_t index = 0; index < tracks_.size(); ++index) {
+    const Track& t = *tracks_[index];
+    if (t.seed_var < 0.0) continue;
+    const Beacon* b = particles_->store.Get(map, static_cast<uint32_t>(index));
+    if (b == nullptr) continue;
+    const BeaconHypothesis& h = t.mirrors[b->hypothesis < 2 ? b->hypothesis : 0];
+    const double w = 1.0 / (0.5 * (h.sxx + h.syy) + t.seed_var + r2);
+    // The seed was fitted to the raw ranges: moved along the ray from the robot to the range the
+    // particle's calibration gives, as Seed() does.
+    double ox = h.x, oy = h.y;
+    const double rx = h.x - t.seed_odom.x, ry = h.y - t.seed_odom.y, d = std::hypot(rx, ry);
+    if (settings_.calibration.enabled && best.cal.scale > 0.0 && d > 1e-6) {
+      const double dc = (d - best.cal.bias_m) / best.cal.scale;
+      if (dc > 0.0) ox = t.seed_odom.x + rx * dc / d, oy = t.seed_odom.y + ry * dc / d;
+    }
+    const double x = b->x, y = b->y;
+    g[0] += w, g[1] += w * x, g[2] += w * y, g[3] += w * ox, g[4] += w * oy;
+    g[5] += w * (x * ox + y * oy), g[6] += w * (x * oy - y * ox);
+    ++n;
+  }
+  if (n >= 2) gauge_ = FitGauge(g);
+  return gauge_;
 }
 
-Pose2 BeaconSlam::BestPose() const { return particles_->m_particles[CachedWeights().best].d->pose; }
+std::vector<Pose2> BeaconSlam::BestPath() const {
+  std::vector<Pose2> path =
+      particles_->store.Poses(particles_->m_particles[CachedWeights().best].d->path);
+  const Pose2 gauge = Gauge();
+  for (Pose2& p : path) p = Apply(gauge, p);
+  return path;
+}
+
+Pose2 BeaconSlam::BestPose() const {
+  return Apply(gauge_, particles_->m_particles[CachedWeights().best].d->pose);
+}
 
 std::array<double, 9> BeaconSlam::PoseCovariance() const {
-  const Pose2 best = BestPose();
+  const Pose2 best = particles_->m_particles[CachedWeights().best].d->pose;
   const std::vector<double>& w = CachedWeights().w;
   std::array<double, 9> c{};
   for (size_t i = 0; i < w.size(); ++i) {
@@ -601,7 +753,21 @@ std::array<double, 9> BeaconSlam::PoseCovariance() const {
       for (int k = 0; k < 3; ++k) c[3 * r + k] += w[i] * d[r] * d[k];
     }
   }
-  return c;
+  // In the frame of BestPose(): rotate the x-y rows and columns by the gauge.
+  const double th = gauge_.theta, cs = std::cos(th), sn = std::sin(th);
+  const double rot[9] = {cs, -sn, 0.0, sn, cs, 0.0, 0.0, 0.0, 1.0};
+  std::array<double, 9> t{}, out{};
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < 3; ++j) t[3 * r + k] += rot[3 * r + j] * c[3 * j + k];
+    }
+  }
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < 3; ++j) out[3 * r + k] += t[3 * r + j] * rot[3 * k + j];
+    }
+  }
+  return out;
 }
 
 RangeCalibration BeaconSlam::MeanCalibration() const {
@@ -613,6 +779,8 @@ RangeCalibration BeaconSlam::MeanCalibration() const {
   }
   return c;
 }
+
+double BeaconSlam::RangeSigma() const { return particles_->model.sigma_m; }
 
 double BeaconSlam::MeanHeadingBias() const {
   const std::vector<double>& w = CachedWeights().w;

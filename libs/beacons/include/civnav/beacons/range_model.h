@@ -12,13 +12,16 @@
 // more likely an inlier than an outlier (posterior inlier probability >= 0.5).
 #pragma once
 
+#include <cstddef>
+#include <vector>
+
 #include "civnav/beacons/store.h"
 
 namespace civnav::beacons {
 
 struct RangeModel {
   double dz_m = 0.0;           ///< beacon-tag height difference
-  double sigma_m = 0.1;        ///< line-of-sight range noise
+  double sigma_m = 0.1;        ///< line-of-sight range noise (the estimate's start: RangeNoise)
   double outlier_prob = 0.05;  ///< weight of the uniform component, [0, 1)
   double max_range_m = 100.0;  ///< support of the uniform component
 };
@@ -59,5 +62,27 @@ double RangeLogLikelihood(double nu, double Z, const RangeModel& m, double* inli
 /// log_likelihood = -inf with applied = false.
 RangeUpdate UpdateBeacon(Beacon& b, const Pose2& robot, double z_m, const RangeModel& m,
                          RangeCalibration& cal);
+
+/// Online estimate of the line-of-sight range noise sigma (one for all beacons), robust to
+/// outliers: 1.4826 times the median of the last `memory` absolute noise values |eps| (each the
+/// noise's share of one range's innovation, from ranges to beacons known better than the noise),
+/// clamped to [min_m, max_m]; the prior sigma until `prior_ranges` values are in. A median is not
+/// moved by NLOS readings below half of the window, and has no fixed point at a wrong sigma (the
+/// mixture's EM, weighting ranges by their inlier probability, locks onto a wide Gaussian when it
+/// starts wide among many NLOS ranges: measured in tests/beacons/noise_test.cpp).
+class RangeNoise {
+ public:
+  RangeNoise() = default;
+  RangeNoise(double prior_sigma_m, double prior_ranges, double memory, double min_m, double max_m);
+  /// One absolute noise value (m); non-finite or negative input is ignored.
+  void Add(double abs_noise_m);
+  double sigma_m() const { return sigma_; }
+  size_t count() const { return window_.size(); }
+
+ private:
+  std::vector<double> window_, scratch_;
+  size_t next_ = 0, memory_ = 1, prior_ = 1;
+  double min_ = 0.0, max_ = 0.0, sigma_ = 0.1;
+};
 
 }  // namespace civnav::beacons
