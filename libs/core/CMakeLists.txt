@@ -4,6 +4,7 @@ civnav_add_library(core
     src/config.cpp
     src/csv.cpp
     src/log.cpp
+    src/normal.cpp
     src/planar_fit.cpp
     src/time.cpp
   PRIVATE_DEPS

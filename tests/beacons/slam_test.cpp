@@ -295,7 +295,11 @@ TEST(BeaconSlam, HeavyTailsSurviveNonLineOfSight) {
   o.seed = 9;
   BeaconSlam slam(Settings());
   testing::Feed(slam, testing::Simulate(beacons, o));
-  EXPECT_LT(MaxError(slam, beacons), 0.5);
+  // The map's shape survives the outliers: over filter seeds 1-20 the error after the rigid fit
+  // is 0.011-0.025 m. In the start pose's frame it is 0.12-1.02 m (a rotation about the start is
+  // not observable from ranges), so that frame is bounded loosely only.
+  EXPECT_LT(AlignedMaxError(slam, beacons), 0.05);
+  EXPECT_LT(MaxError(slam, beacons), 1.2);
   EXPECT_GT(slam.counters().outliers, 0u);
 }
 

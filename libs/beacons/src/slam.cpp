@@ -14,6 +14,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "civnav/core/normal.h"
+
 namespace civnav::beacons {
 
 const char* ToString(BeaconState s) {
@@ -46,7 +48,10 @@ struct ParticleState {
 Pose2 Compose(const Pose2& a, double dx, double dy, double dtheta) {
   const double c = std::cos(a.theta), s = std::sin(a.theta);
   Pose2 r{a.x + c * dx - s * dy, a.y + s * dx + c * dy, a.theta + dtheta};
-  r.theta = std::atan2(std::sin(r.theta), std::cos(r.theta));
+  // Back into [-pi, pi]: a step turns by less than pi (max_step_rad, plus noise), so one turn
+  // of 2 pi does; the loops keep any other finite input wrapped too.
+  while (r.theta > M_PI) r.theta -= 2.0 * M_PI;
+  while (r.theta < -M_PI) r.theta += 2.0 * M_PI;
   return r;
 }
 
@@ -91,10 +96,9 @@ class BeaconSlam::Particles
   std::vector<MapRoot> roots_;         ///< scratch of Update
   std::vector<const Beacon*> priors_;  ///< scratch of Update
 
-  double Normal(double sigma) {
-    if (!(sigma > 0.0)) return 0.0;
-    return std::normal_distribution<double>(0.0, sigma)(rng);
-  }
+  /// N(0, sigma^2) by the ziggurat (core/normal.h); 0, without a draw, for sigma <= 0.
+  double Normal(double sigma) { return normal(rng, sigma); }
+  const core::ZigguratNormal& normal = core::ZigguratNormal::Get();
 
   /// After MRPT has resampled: every particle gets a fresh owner token, since the survivors now
   /// share their nodes, and an equal weight. (MRPT 2.5.8's performResampling resets the weights
