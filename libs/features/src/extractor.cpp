@@ -11,17 +11,19 @@
 namespace civnav::features {
 namespace {
 
-Eigen::Vector2d Pos(const ProfilePoint& p) { return {p.x_m, p.z_m}; }
-
 // A piece of a run: valid-point positions [lo, hi] (indices into the run's valid list).
 struct Piece {
   int lo = 0, hi = 0;
+  bool moved = false;  ///< its ends moved since its trial line was fitted (boundary refinement)
 };
 
-// The direction of `line` leaving `corner` towards `towards`, as theta = atan2(z, x).
-double LeavingAngle(const Line& line, const Eigen::Vector2d& corner,
+// A line's direction (-sin alpha, cos alpha) from its normal (cos alpha, sin alpha): exactly
+// Line::Direction() when `normal` is Line::Normal().
+Eigen::Vector2d DirectionOf(const Eigen::Vector2d& normal) { return {-normal.y(), normal.x()}; }
+
+// The direction `t` of a line leaving `corner` towards `towards`, as theta = atan2(z, x).
+double LeavingAngle(Eigen::Vector2d t, const Eigen::Vector2d& corner,
                     const Eigen::Vector2d& towards) {
-  Eigen::Vector2d t = line.Direction();
   if (t.dot(towards - corner) < 0) t = -t;
   return std::atan2(t.y(), t.x());
 }
@@ -44,18 +46,29 @@ struct Moments {
   // moments M and m_tt = t^T M t along the line, the information of (alpha, rho) is
   // [[m_tt + w (t.c)^2, -w t.c], [-w t.c, w]], so var alpha = 1/m_tt, cov = (t.c)/m_tt,
   // var rho = 1/w + (t.c)^2/m_tt.
-  civnav::features::Line Line(const Eigen::Vector2d& reference) const {
+  // `normal`, when given, gets the line's Normal() (its cosine and sine, computed here anyway).
+  civnav::features::Line Line(const Eigen::Vector2d& reference,
+                              Eigen::Vector2d* normal = nullptr) const {
     civnav::features::Line l;
     const double cx = x / w, cz = z / w;
     const double mxx = xx - w * cx * cx, mxz = xz - w * cx * cz, mzz = zz - w * cz * cz;
     l.alpha_rad = 0.5 * std::atan2(-2 * mxz, mzz - mxx);
     const Eigen::Vector2d c = reference + Eigen::Vector2d(cx, cz);
-    l.rho_m = std::cos(l.alpha_rad) * c.x() + std::sin(l.alpha_rad) * c.y();
+    const double c0 = std::cos(l.alpha_rad), s0 = std::sin(l.alpha_rad);
+    l.rho_m = c0 * c.x() + s0 * c.y();
+    // alpha is in [-pi/2, pi/2]: Normalise changes it only when rho < 0 (by pi); else the same
+    // sine and cosine.
+    const bool turned = l.rho_m < 0;
     Normalise(&l.alpha_rad, &l.rho_m);
-    const double st = std::sin(l.alpha_rad), ct = std::cos(l.alpha_rad);  // t = (-st, ct)
+    double st = s0, ct = c0;  // t = (-st, ct)
+    if (turned) {
+      st = std::sin(l.alpha_rad);
+      ct = std::cos(l.alpha_rad);
+    }
     const double mtt = st * st * mxx - 2 * st * ct * mxz + ct * ct * mzz;
     const double tc = -st * c.x() + ct * c.y();
     l.covariance << 1 / mtt, tc / mtt, tc / mtt, 1 / w + tc * tc / mtt;
+    if (normal) *normal = {ct, st};
     return l;
   }
 };
@@ -73,12 +86,39 @@ struct Buffers {
   std::vector<std::pair<int, int>> run_segments, seg_range;
   std::vector<Moments> prefix;
   std::vector<Segment> segs;
+  std::vector<Eigen::Vector2d> normals;  ///< of f.segments (Line::Normal() of each)
   std::vector<double> ca, cb;
 };
 
 Buffers& ThreadBuffers() {
   static thread_local Buffers b;
   return b;
+}
+
+// Step 1's rules for every pair of consecutive valid points (k - 1, k), k in [1, n): jump[k] = 1
+// where it is a breakpoint (the geometric rule, or columns more than column_step apart), else 0
+// (see Extract). A loop without branches over
+// unaliased arrays of doubles (it vectorises; a byte array would keep it from doing so).
+void GeometricJumps(int n, const double* __restrict x, const double* __restrict z,
+                    const double* __restrict column, const double* __restrict range,
+                    const double* __restrict sigma, double ox, double oz, double sin_lambda,
+                    double cos_lambda, double ks, double column_step, double* __restrict jump) {
+  for (int k = 1; k < n; ++k) {
+    const double ax = x[k - 1] - ox, az = z[k - 1] - oz, bx = x[k] - ox, bz = z[k] - oz;
+    const double na = range[k - 1], nb = range[k];
+    const bool rays = na > 0 && nb > 0;
+    const double cross = std::abs(ax * bz - az * bx);
+    const double den = sin_lambda * (ax * bx + az * bz) - cos_lambda * cross;
+    const bool wide = rays && den <= 0;  // dphi >= lambda
+    const double geometric = rays && !(den <= 0) ? na * cross / den : 0.0;
+    const double dx = x[k] - x[k - 1], dz = z[k] - z[k - 1];
+    const double step2 = dx * dx + dz * dz;
+    // dmax >= geometric >= 0 (rounding is monotone): a step within `geometric` is no jump.
+    const double dmax =
+        geometric + ks * std::sqrt(sigma[k - 1] * sigma[k - 1] + sigma[k] * sigma[k]);
+    const bool gap = column[k] - column[k - 1] > column_step;
+    jump[k] = wide || (step2 > geometric * geometric && step2 > dmax * dmax) || gap ? 1.0 : 0.0;
+  }
 }
 
 }  // namespace
@@ -169,23 +209,39 @@ Extractor::Extractor(const ExtractorOptions& options, const NoiseModel& noise)
     merge_threshold_ = ChiSquareQuantile(options_.merge_probability, 2);
 }
 
-SkipReason Extractor::Check(const std::vector<ProfilePoint>& profile, std::vector<int>* idx) const {
+SkipReason Extractor::Check(const std::vector<ProfilePoint>& profile, Scratch* s) const {
   // One pass: the reasons keep their priority (unsorted columns first, then non-finite), and the
-  // valid points' indices are collected on the way (the per-point pass's input).
-  idx->resize(profile.size());
+  // valid points' indices, coordinates and r(k) are collected on the way (the per-point passes'
+  // input).
+  const size_t size = profile.size();
+  s->idx.resize(size);
+  s->x.resize(size);
+  s->z.resize(size);
+  s->res.resize(size);
+  s->column.resize(size);
+  int* idx = s->idx.data();
+  double *x = s->x.data(), *z = s->z.data(), *res = s->res.data(), *column = s->column.data();
   int valid = 0;
   bool unsorted = false, non_finite = false;
   const bool sl = noise_.kind == NoiseModel::Kind::kStructuredLight;
-  for (size_t i = 0; i < profile.size(); ++i) {
+  // Without branches: every point is written at the next free slot, which only a valid one
+  // keeps (the flags are or-ed bitwise).
+  for (size_t i = 0; i < size; ++i) {
     const ProfilePoint& p = profile[i];
-    if (i > 0 && p.column <= profile[i - 1].column) unsorted = true;
-    if (!p.valid) continue;
-    (*idx)[valid++] = static_cast<int>(i);
-    if (!std::isfinite(p.x_m) || !std::isfinite(p.z_m)) non_finite = true;
-    if (sl && !(std::isfinite(p.resolution_m) && p.resolution_m > 0)) non_finite = true;
+    unsorted |= (i > 0) & (p.column <= profile[i > 0 ? i - 1 : 0].column);
+    const bool v = p.valid;
+    idx[valid] = static_cast<int>(i);
+    x[valid] = p.x_m;
+    z[valid] = p.z_m;
+    res[valid] = p.resolution_m;
+    column[valid] = p.column;
+    const bool resolution_ok = std::isfinite(p.resolution_m) & (p.resolution_m > 0);
+    const bool finite = std::isfinite(p.x_m) & std::isfinite(p.z_m) & (resolution_ok | !sl);
+    non_finite |= v & !finite;
+    valid += v;
   }
   if (unsorted) return SkipReason::kUnsortedColumns;
-  idx->resize(valid);
+  s->idx.resize(valid);
   if (non_finite) return SkipReason::kNonFinite;
   if (!profile.empty() && valid == 0) return SkipReason::kAllInvalid;
   if (valid < options_.min_segment_points) return SkipReason::kTooFewPoints;
@@ -195,8 +251,9 @@ SkipReason Extractor::Check(const std::vector<ProfilePoint>& profile, std::vecto
 Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   Features f;
   ++summary_.profiles;
-  std::vector<int>& idx = scratch_.idx;
-  f.skipped = Check(profile, &idx);
+  Scratch& sc = scratch_;
+  const std::vector<int>& idx = sc.idx;
+  f.skipped = Check(profile, &sc);
   switch (f.skipped) {
     case SkipReason::kNone:
       break;
@@ -216,74 +273,73 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   ++summary_.processed;
   const ExtractorOptions& o = options_;
 
-  // Valid points, their positions, sigmas, covariances, distances from the rays' origin.
+  // Valid points: their sigmas, covariances (xx, xz, zz), distances from the rays' origin, split
+  // thresholds; each a loop over arrays (packed square roots and divisions).
   const int n = static_cast<int>(idx.size());
-  std::vector<Eigen::Vector2d>& pos = scratch_.pos;
-  std::vector<Eigen::Matrix2d>& cov = scratch_.cov;
-  std::vector<double>&sigma = scratch_.sigma, &inv_tau = scratch_.inv_tau, &range = scratch_.range;
-  pos.resize(n);
-  cov.resize(n);
-  sigma.resize(n);
-  inv_tau.resize(n);
-  range.resize(n);
-  const Eigen::Vector2d origin = noise_.Origin();
-  for (int k = 0; k < n; ++k) {
-    const ProfilePoint& p = profile[idx[k]];
-    pos[k] = Pos(p);
-    range[k] = noise_.Describe(p, &sigma[k], &cov[k]);
-    inv_tau[k] = 1.0 / std::max(o.split_c * sigma[k], o.split_floor_m);
+  for (std::vector<double>* v : {&sc.cxx, &sc.cxz, &sc.czz, &sc.sigma, &sc.inv_tau, &sc.range,
+                                 &sc.weight, &sc.ratio, &sc.jump})
+    v->resize(n);
+  sc.pos.resize(n);
+  const double *x = sc.x.data(), *z = sc.z.data();
+  const double *cxx = sc.cxx.data(), *cxz = sc.cxz.data(), *czz = sc.czz.data();
+  const double *sigma = sc.sigma.data(), *range = sc.range.data();
+  std::vector<Eigen::Vector2d>& pos = sc.pos;
+  noise_.DescribeAll(n, x, z, sc.res.data(), sc.range.data(), sc.sigma.data(), sc.cxx.data(),
+                     sc.cxz.data(), sc.czz.data());
+  {
+    double* inv_tau = sc.inv_tau.data();
+    const double c = o.split_c, floor = o.split_floor_m;
+    for (int k = 0; k < n; ++k) inv_tau[k] = 1.0 / std::max(c * sigma[k], floor);
+    for (int k = 0; k < n; ++k) pos[k] = {x[k], z[k]};
   }
+  const double* inv_tau = sc.inv_tau.data();
+  const Eigen::Vector2d origin = noise_.Origin();
 
   // 1. Breakpoints: runs [run_lo, run_hi] of valid positions. With a, b the two rays (lengths
   // na, nb) and dphi between them, sin(lambda - dphi) = (sin(lambda) a.b - cos(lambda) |a x b|)
   // / (na nb), so D_max's first term na sin(dphi) / sin(lambda - dphi) is
   // na |a x b| / (sin(lambda) a.b - cos(lambda) |a x b|), and a denominator <= 0 is
-  // dphi >= lambda (no trigonometric calls, one division).
+  // dphi >= lambda (no trigonometric calls, one division). First the geometric rule for every
+  // pair at once (a loop without branches), then the column gaps and the runs.
   Buffers& buffers = ThreadBuffers();
   std::vector<Piece>& runs = buffers.runs;
   runs.clear();
-  int run_lo = 0;
-  const double sin_lambda = std::sin(o.breakpoint_lambda_rad);
-  const double cos_lambda = std::cos(o.breakpoint_lambda_rad);
-  const double ks = o.breakpoint_sigma_factor;
-  for (int k = 1; k < n; ++k) {
-    const Eigen::Vector2d a = pos[k - 1] - origin, b = pos[k] - origin;
-    const double na = range[k - 1], nb = range[k];
-    double geometric = 0;
-    bool jump = false;
-    if (na > 0 && nb > 0) {
-      const double cross = std::abs(a.x() * b.y() - a.y() * b.x());
-      const double den = sin_lambda * a.dot(b) - cos_lambda * cross;
-      jump = den <= 0;
-      if (!jump) geometric = na * cross / den;
+  {
+    const double sin_lambda = std::sin(o.breakpoint_lambda_rad);
+    const double cos_lambda = std::cos(o.breakpoint_lambda_rad);
+    const double ks = o.breakpoint_sigma_factor;
+    const double ox = origin.x(), oz = origin.y();
+    double* jump = sc.jump.data();
+    // Columns (exact in double) more than break_column_gap + 1 apart; with 0 never.
+    const double column_step =
+        o.break_column_gap > 0 ? o.break_column_gap + 1.0 : std::numeric_limits<double>::infinity();
+    GeometricJumps(n, x, z, sc.column.data(), range, sigma, ox, oz, sin_lambda, cos_lambda, ks,
+                   column_step, jump);
+    int run_lo = 0;
+    for (int k = 1; k < n; ++k) {
+      if (jump[k] != 0) {
+        f.breakpoints.push_back({idx[k - 1], idx[k], range[k - 1] <= range[k]});
+        runs.push_back({run_lo, k - 1});
+        run_lo = k;
+      }
     }
-    // dmax >= geometric >= 0 (rounding is monotone), so a step within `geometric` is no jump
-    // whatever the sigmas: the square root is taken only when it decides.
-    const double step2 = (pos[k] - pos[k - 1]).squaredNorm();
-    if (!jump && step2 > geometric * geometric) {
-      const double dmax =
-          geometric + ks * std::sqrt(sigma[k - 1] * sigma[k - 1] + sigma[k] * sigma[k]);
-      jump = step2 > dmax * dmax;
-    }
-    if (!jump && o.break_column_gap > 0 &&
-        profile[idx[k]].column - profile[idx[k - 1]].column > o.break_column_gap + 1)
-      jump = true;
-    if (jump) {
-      f.breakpoints.push_back({idx[k - 1], idx[k], na <= nb});
-      runs.push_back({run_lo, k - 1});
-      run_lo = k;
-    }
+    runs.push_back({run_lo, n - 1});
   }
-  runs.push_back({run_lo, n - 1});
 
-  auto segment = [&](const Line& line, int lo, int hi) {
+  // segment() also leaves its line's normal here (computed once for both end projections).
+  Eigen::Vector2d segment_normal;
+  // `normal`: the line's Normal() when the caller has it.
+  auto segment = [&](const Line& line, int lo, int hi, const Eigen::Vector2d* normal = nullptr) {
     Segment s;
     s.line = line;
     s.first = idx[lo];
     s.last = idx[hi];
     s.points = hi - lo + 1;
-    s.start = s.line.Project(pos[lo]);
-    s.end = s.line.Project(pos[hi]);
+    // Line::Project's normal, once for both ends.
+    const Eigen::Vector2d nn = normal ? *normal : s.line.Normal();
+    segment_normal = nn;
+    s.start = pos[lo] - (nn.dot(pos[lo]) - s.line.rho_m) * nn;
+    s.end = pos[hi] - (nn.dot(pos[hi]) - s.line.rho_m) * nn;
     return s;
   };
 
@@ -291,9 +347,11 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
   std::vector<std::pair<int, int>>& run_segments = buffers.run_segments;
   std::vector<std::pair<int, int>>& seg_range = buffers.seg_range;  // valid positions of segments
   run_segments.clear();
+  buffers.normals.clear();
+  const std::vector<Eigen::Vector2d>& normals = buffers.normals;
   seg_range.clear();
-  std::vector<double>& weight = scratch_.weight;
-  weight.resize(n);
+  double* weight = sc.weight.data();
+  double* ratio = sc.ratio.data();
   std::vector<Moments>& prefix = buffers.prefix;
   for (const Piece& run : runs) {
     // 2. Iterative end-point fit; split points are shared while splitting.
@@ -308,16 +366,26 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       const Eigen::Vector2d a = pos[pc.lo], d = pos[pc.hi] - pos[pc.lo];
       const double len = d.norm();
       if (len <= 0) continue;
-      const Eigen::Vector2d nrm(-d.y() / len, d.x() / len);
-      int best = -1;
+      const double nx = -d.y() / len, nz = d.x() / len, ax = a.x(), az = a.y();
+      // The ratios first (a loop over arrays), then the first point of the largest.
+      for (int k = pc.lo + 1; k < pc.hi; ++k)
+        ratio[k] = std::abs(nx * (x[k] - ax) + nz * (z[k] - az)) * inv_tau[k];
+      // The largest ratio in four independent lanes (no chain of dependent comparisons), then
+      // its first point: the point a single scan with a strict > would keep.
+      double lane[4] = {1.0, 1.0, 1.0, 1.0};
+      int k = pc.lo + 1;
+      for (; k + 4 <= pc.hi; k += 4)
+        for (int j = 0; j < 4; ++j) lane[j] = ratio[k + j] > lane[j] ? ratio[k + j] : lane[j];
+      for (int j = 0; k < pc.hi; ++k, ++j) lane[j] = ratio[k] > lane[j] ? ratio[k] : lane[j];
       double best_ratio = 1.0;
-      for (int k = pc.lo + 1; k < pc.hi; ++k) {
-        const double ratio = std::abs(nrm.dot(pos[k] - a)) * inv_tau[k];
-        if (ratio > best_ratio) {
-          best_ratio = ratio;
-          best = k;
-        }
-      }
+      for (double l : lane) best_ratio = l > best_ratio ? l : best_ratio;
+      int best = -1;
+      if (best_ratio > 1.0)
+        for (k = pc.lo + 1; k < pc.hi; ++k)
+          if (ratio[k] == best_ratio) {
+            best = k;
+            break;
+          }
       if (best < 0) continue;
       cuts.push_back(best);
       stack.push_back({pc.lo, best});
@@ -350,24 +418,29 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       const Eigen::Vector2d d = pos[pc.hi] - pos[pc.lo];
       const double len = d.norm();
       if (!(len > 0)) continue;
-      for (; uncovered < pc.lo; ++uncovered) weight[uncovered] = 1.0 / cov[uncovered].trace();
-      const Eigen::Vector2d nrm(-d.y() / len, d.x() / len);
-      for (int k = pc.lo; k <= pc.hi; ++k) weight[k] = 1.0 / nrm.dot(cov[k] * nrm);
+      for (; uncovered < pc.lo; ++uncovered)
+        weight[uncovered] = 1.0 / (cxx[uncovered] + czz[uncovered]);
+      const double nx = -d.y() / len, nz = d.x() / len;
+      for (int k = pc.lo; k <= pc.hi; ++k)
+        weight[k] = 1.0 / (nx * (cxx[k] * nx + cxz[k] * nz) + nz * (cxz[k] * nx + czz[k] * nz));
       uncovered = pc.hi + 1;
     }
-    for (; uncovered <= run.hi; ++uncovered) weight[uncovered] = 1.0 / cov[uncovered].trace();
+    for (; uncovered <= run.hi; ++uncovered)
+      weight[uncovered] = 1.0 / (cxx[uncovered] + czz[uncovered]);
     const Eigen::Vector2d ref = pos[run.lo];
     prefix.assign(static_cast<size_t>(run.hi - run.lo + 2), Moments{});
     for (int k = run.lo; k <= run.hi; ++k)
       prefix[k - run.lo + 1] = prefix[k - run.lo].Plus(weight[k], pos[k] - ref);
+    Eigen::Vector2d trial_normal;  // the last trial line's normal
     auto trial = [&](int lo, int hi) {
-      return prefix[hi - run.lo + 1].Minus(prefix[lo - run.lo]).Line(ref);
+      return prefix[hi - run.lo + 1].Minus(prefix[lo - run.lo]).Line(ref, &trial_normal);
     };
     // A degenerate piece (e.g. coincident points) has no line: dropped and counted.
     std::vector<Segment>& segs = buffers.segs;
     segs.clear();
     for (size_t p = 0; p < pieces.size();) {
-      Segment s = segment(trial(pieces[p].lo, pieces[p].hi), pieces[p].lo, pieces[p].hi);
+      const Line l = trial(pieces[p].lo, pieces[p].hi);
+      Segment s = segment(l, pieces[p].lo, pieces[p].hi, &trial_normal);
       if (Finite(s)) {
         segs.push_back(s);
         ++p;
@@ -388,8 +461,8 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
         }
       }
       if (!(best_chi2 < merge_threshold_)) break;
-      const Segment m = segment(trial(pieces[best].lo, pieces[best + 1].hi), pieces[best].lo,
-                                pieces[best + 1].hi);
+      const Line l = trial(pieces[best].lo, pieces[best + 1].hi);
+      const Segment m = segment(l, pieces[best].lo, pieces[best + 1].hi, &trial_normal);
       if (!Finite(m)) break;
       pieces[best].hi = pieces[best + 1].hi;
       pieces.erase(pieces.begin() + best + 1);
@@ -430,9 +503,12 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       for (int line = 0; line < 2; ++line) {
         const Line& l = segs[s + line].line;
         const Eigen::Vector2d nn = l.Normal();
+        const double nx = nn.x(), nz = nn.y();
         for (int i = 0; i < m; ++i) {
-          const double d = nn.dot(pos[lo + i]) - l.rho_m;
-          (line == 0 ? ca : cb)[i] = d * d / nn.dot(cov[lo + i] * nn);
+          const int k = lo + i;
+          const double d = (nx * x[k] + nz * z[k]) - l.rho_m;
+          (line == 0 ? ca : cb)[i] =
+              d * d / (nx * (cxx[k] * nx + cxz[k] * nz) + nz * (cxz[k] * nx + czz[k] * nz));
         }
       }
       double cost = 0;  // k = lo - 1: everything on b's line
@@ -446,24 +522,29 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
           best = k;
         }
       }
+      if (best != a.hi) a.moved = true;
+      if (best + 1 != b.lo) b.moved = true;
       a.hi = best;
       b.lo = best + 1;
     }
-    // The final segments: the maximum-likelihood fit from the trial line of each piece.
+    // The final segments: the maximum-likelihood fit from the trial line of each piece (the one
+    // fitted already unless the refinement moved its ends: the same moments, the same line).
     {
       size_t out = 0;
       for (size_t s = 0; s < segs.size(); ++s) {
-        const Line start = trial(pieces[s].lo, pieces[s].hi);
+        const Line start = pieces[s].moved ? trial(pieces[s].lo, pieces[s].hi) : segs[s].line;
         const int count = pieces[s].hi - pieces[s].lo + 1;
-        Segment g = segment(
-            FitLineFrom(start, &pos[pieces[s].lo], &cov[pieces[s].lo], static_cast<size_t>(count)),
-            pieces[s].lo, pieces[s].hi);
+        const int lo = pieces[s].lo;
+        Segment g = segment(FitLineFrom(start, x + lo, z + lo, cxx + lo, cxz + lo, czz + lo,
+                                        static_cast<size_t>(count)),
+                            lo, pieces[s].hi);
         if (!Finite(g)) {
           ++summary_.degenerate;
           continue;
         }
         segs[out] = g;
         pieces[out] = pieces[s];
+        buffers.normals.push_back(segment_normal);
         ++out;
       }
       segs.resize(out);
@@ -499,9 +580,10 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     const double step = std::atan2(std::abs(cross), ui.dot(uk)) / columns;  // per column
     const double sign = cross >= 0 ? 1.0 : -1.0;  // rays turn from k_in to k this way
     // The line's intersection with the ray o + s u, its s and ds/d(alpha, rho).
-    const Eigen::Vector2d nrm = s.line.Normal(), t = s.line.Direction();
+    const Eigen::Vector2d nrm = normals[seg], t = DirectionOf(nrm);
     auto on_ray = [&](double turn, Eigen::Vector2d* p, Eigen::RowVector2d* ds) {
-      const double ct = std::cos(turn), st = std::sin(turn);
+      // cos(+0) = 1 and sin(+0) = +0 exactly: no calls for the ray itself.
+      const double ct = turn == 0.0 ? 1.0 : std::cos(turn), st = turn == 0.0 ? 0.0 : std::sin(turn);
       const Eigen::Vector2d u(ct * uk.x() - st * uk.y(), st * uk.x() + ct * uk.y());
       const double nu = nrm.dot(u), num = s.line.rho_m - nrm.dot(origin);
       const double sr = num / nu;
@@ -517,7 +599,7 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
     const double g = (p_edge - p_k).norm();
     const Eigen::Matrix2d jc = u * ds * s.line.covariance * ds.transpose() * u.transpose();
     c.covariance.topLeftCorner<2, 2>() = jc + g * g / 12.0 * t * t.transpose();
-    const double theta = LeavingAngle(s.line, c.position, wild_first ? s.end : s.start);
+    const double theta = LeavingAngle(t, c.position, wild_first ? s.end : s.start);
     const int a = wild_first ? 3 : 2;  // the visible angle's row
     c.covariance(a, a) = s.line.covariance(0, 0);
     (wild_first ? c.theta2_rad : c.theta1_rad) = theta;
@@ -537,7 +619,7 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       return false;
     if (o.occlusion_min_incidence_rad > 0) {
       // |sin| of the angle between the line and the ray o -> p_k: |t x (p_k - o)| / |p_k - o|.
-      const Eigen::Vector2d t = f.segments[seg].line.Direction(), ray = pos[k] - origin;
+      const Eigen::Vector2d t = DirectionOf(normals[seg]), ray = pos[k] - origin;
       if (std::abs(t.x() * ray.y() - t.y() * ray.x()) < sin_incidence * range[k]) return false;
     }
     return true;
@@ -557,13 +639,13 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
       if (a.Length() < o.min_arm_length_m || b.Length() < o.min_arm_length_m) continue;
       Eigen::Vector2d p;
       Eigen::Matrix<double, 2, 4> jp;
-      if (!Intersect(a.line, b.line, &p, &jp)) continue;
+      if (!Intersect(a.line, b.line, normals[s], normals[s + 1], &p, &jp)) continue;
       if ((p - a.end).norm() > o.max_corner_gap_m || (p - b.start).norm() > o.max_corner_gap_m)
         continue;
       Corner c;
       c.position = p;
-      c.theta1_rad = LeavingAngle(a.line, p, a.start);
-      c.theta2_rad = LeavingAngle(b.line, p, b.end);
+      c.theta1_rad = LeavingAngle(DirectionOf(normals[s]), p, a.start);
+      c.theta2_rad = LeavingAngle(DirectionOf(normals[s + 1]), p, b.end);
       c.segment1 = s;
       c.segment2 = s + 1;
       // (x, z, theta1, theta2) from (alpha1, rho1, alpha2, rho2): theta_i = alpha_i +- pi/2.

@@ -5,9 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
 
 namespace civnav::features {
 
@@ -71,65 +68,58 @@ Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, 
   return FitLineFrom(line, points, covariances, n);
 }
 
-namespace {
-
-// v[i] = 1 / v[i], root[i] = sqrt(v[i]) (after the inversion): two points per packed division
-// and square root where SSE2 is there (exactly the scalar results, IEEE rounding either way;
-// the compiler does not pack std::sqrt itself, which may set errno).
-void InverseAndRoot(double* v, double* root, size_t m) {
-  size_t i = 0;
-#ifdef __SSE2__
-  const __m128d one = _mm_set1_pd(1.0);
-  for (; i + 2 <= m; i += 2) {
-    const __m128d inv = _mm_div_pd(one, _mm_loadu_pd(v + i));
-    _mm_storeu_pd(v + i, inv);
-    _mm_storeu_pd(root + i, _mm_sqrt_pd(inv));
-  }
-#endif
-  for (; i < m; ++i) {
-    v[i] = 1.0 / v[i];
-    root[i] = std::sqrt(v[i]);
-  }
-}
-
-}  // namespace
-
 Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
                  const Eigen::Matrix2d* covariances, size_t n) {
   if (n < 2) throw std::invalid_argument("FitLineFrom: needs >= 2 points");
+  // The structure-of-arrays form's input (kept between calls; one set per thread).
+  static thread_local std::vector<double> x, z, cxx, cxz, czz;
+  x.resize(n);
+  z.resize(n);
+  cxx.resize(n);
+  cxz.resize(n);
+  czz.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    x[i] = points[i].x();
+    z[i] = points[i].y();
+    cxx[i] = covariances[i](0, 0);
+    cxz[i] = covariances[i](0, 1);
+    czz[i] = covariances[i](1, 1);
+  }
+  return FitLineFrom(start, x.data(), z.data(), cxx.data(), cxz.data(), czz.data(), n);
+}
+
+Line FitLineFrom(const Line& start, const double* px, const double* pz, const double* cxx,
+                 const double* cxz, const double* czz, size_t n) {
+  if (n < 2) throw std::invalid_argument("FitLineFrom: needs >= 2 points");
   Line line = start;
-  Eigen::Vector2d nn;
   // Gauss-Newton on the whitened residuals e_i = (n^T p_i - rho) / s_i(alpha), s_i^2 = n^T S_i n:
   // the weights depend on alpha, which the reweighted closed form ignores (and which biases it
   // by the anisotropy of the noise).
   //
   // Per step, in blocks of kBlock points: first the per-point terms (independent of each other,
-  // so the divisions and square roots of a block overlap; the compiler may pack them), then the
-  // sums in point order (the same operations in the same order as one loop doing both).
+  // so the loops vectorise: packed divisions and square roots), then the sums in point order
+  // (the same operations in the same order as one loop doing both).
   constexpr size_t kBlock = 64;
   double jr[kBlock], ja[kBlock], ee[kBlock], sn0[kBlock], sn1[kBlock], inv_s2[kBlock],
       inv_s[kBlock];
   Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
   for (int step = 0; step < 10; ++step) {
     const double ca = std::cos(line.alpha_rad), sa = std::sin(line.alpha_rad);
-    nn = {ca, sa};
     const double n0 = ca, n1 = sa, t0 = -sa, t1 = ca, rho = line.rho_m;
     double i00 = 0, i01 = 0, i11 = 0, g0 = 0, g1 = 0, chi2 = 0;
     for (size_t b = 0; b < n; b += kBlock) {
       const size_t m = std::min(kBlock, n - b);
-      const Eigen::Vector2d* p = points + b;
-      const Eigen::Matrix2d* c = covariances + b;
+      const double *x = px + b, *z = pz + b, *c00 = cxx + b, *c01 = cxz + b, *c11 = czz + b;
       for (size_t i = 0; i < m; ++i) {  // sn = S n, s^2 = n^T S n
-        sn0[i] = c[i](0, 0) * n0 + c[i](0, 1) * n1;
-        sn1[i] = c[i](1, 0) * n0 + c[i](1, 1) * n1;
-        inv_s2[i] = n0 * sn0[i] + n1 * sn1[i];
+        sn0[i] = c00[i] * n0 + c01[i] * n1;
+        sn1[i] = c01[i] * n0 + c11[i] * n1;
+        inv_s2[i] = 1.0 / (n0 * sn0[i] + n1 * sn1[i]);
+        inv_s[i] = std::sqrt(inv_s2[i]);
       }
-      InverseAndRoot(inv_s2, inv_s, m);
       for (size_t i = 0; i < m; ++i) {  // de/dalpha = (t^T p) / s - r (t^T S n) / s^3
-        const double px = p[i].x(), pz = p[i].y();
-        const double r = (n0 * px + n1 * pz) - rho;
+        const double r = (n0 * x[i] + n1 * z[i]) - rho;
         ee[i] = r * inv_s[i];
-        ja[i] = ((t0 * px + t1 * pz) - r * (t0 * sn0[i] + t1 * sn1[i]) * inv_s2[i]) * inv_s[i];
+        ja[i] = ((t0 * x[i] + t1 * z[i]) - r * (t0 * sn0[i] + t1 * sn1[i]) * inv_s2[i]) * inv_s[i];
         jr[i] = -inv_s[i];
       }
       for (size_t i = 0; i < m; ++i) {
@@ -165,9 +155,14 @@ double SameLineChi2(const Line& a, const Line& b) {
 
 bool Intersect(const Line& l1, const Line& l2, Eigen::Vector2d* point,
                Eigen::Matrix<double, 2, 4>* jacobian) {
+  return Intersect(l1, l2, l1.Normal(), l2.Normal(), point, jacobian);
+}
+
+bool Intersect(const Line& l1, const Line& l2, const Eigen::Vector2d& n1, const Eigen::Vector2d& n2,
+               Eigen::Vector2d* point, Eigen::Matrix<double, 2, 4>* jacobian) {
   Eigen::Matrix2d a;
-  a.row(0) = l1.Normal().transpose();
-  a.row(1) = l2.Normal().transpose();
+  a.row(0) = n1.transpose();
+  a.row(1) = n2.transpose();
   const double det = a.determinant();  // sin(alpha2 - alpha1)
   if (std::abs(det) < 1e-9) return false;
   const Eigen::Matrix2d ai = a.inverse();
@@ -175,9 +170,10 @@ bool Intersect(const Line& l1, const Line& l2, Eigen::Vector2d* point,
   *point = p;
   if (jacobian) {
     // A p = b: dp = A^-1 (db - dA p); d(row i)/d alpha_i = t_i^T.
-    jacobian->col(0) = -ai.col(0) * l1.Direction().dot(p);
+    // t_i = (-n_i.z, n_i.x): Direction() exactly.
+    jacobian->col(0) = -ai.col(0) * Eigen::Vector2d(-n1.y(), n1.x()).dot(p);
     jacobian->col(1) = ai.col(0);
-    jacobian->col(2) = -ai.col(1) * l2.Direction().dot(p);
+    jacobian->col(2) = -ai.col(1) * Eigen::Vector2d(-n2.y(), n2.x()).dot(p);
     jacobian->col(3) = ai.col(1);
   }
   return true;

@@ -35,18 +35,74 @@ Eigen::Vector2d NoiseModel::Origin() const {
   return kind == Kind::kStructuredLight ? camera_centre_m : Eigen::Vector2d::Zero();
 }
 
+namespace {
+
+// The covariance along^2 u u^T + across^2 v v^T, u = ray / range ((0, 1) at range 0),
+// v = (-u_z, u_x), as (xx, xz, zz).
+struct Cov3 {
+  double xx, xz, zz;
+};
+inline Cov3 RayCovariance(double rx, double rz, double r, double along, double across) {
+  const bool ok = r > 0;
+  const double ux = ok ? rx / r : 0.0, uz = ok ? rz / r : 1.0;
+  const double a2 = along * along, c2 = across * across;
+  return {a2 * ux * ux + c2 * uz * uz, (a2 - c2) * ux * uz, a2 * uz * uz + c2 * ux * ux};
+}
+
+}  // namespace
+
+// Along the ray sigma(k); across it 1e-3 sigma(k) (lidar: at least sigma_angle * range). Two
+// loops without branches inside (one per kind); with the arrays declared unaliased, the square
+// roots and divisions are packed.
+void NoiseModel::DescribeAll(size_t n, const double* __restrict x, const double* __restrict z,
+                             const double* __restrict resolution, double* __restrict range,
+                             double* __restrict sigma, double* __restrict c_xx,
+                             double* __restrict c_xz, double* __restrict c_zz) const {
+  if (kind == Kind::kStructuredLight) {
+    const double ox = camera_centre_m.x(), oz = camera_centre_m.y(), px = sigma_px;
+    for (size_t i = 0; i < n; ++i) {
+      const double rx = x[i] - ox, rz = z[i] - oz;
+      const double r = std::sqrt(rx * rx + rz * rz);
+      const double along = px * resolution[i];
+      const Cov3 c = RayCovariance(rx, rz, r, along, 1e-3 * along);
+      c_xx[i] = c.xx;
+      c_xz[i] = c.xz;
+      c_zz[i] = c.zz;
+      range[i] = r;
+      sigma[i] = along;
+    }
+  } else {
+    const double a = a_m, bb = b, q2 = quantisation_m * quantisation_m / 12.0;
+    const double angle = sigma_angle_rad;
+    const bool jitter = angle > 0;
+    for (size_t i = 0; i < n; ++i) {
+      const double rx = x[i] - 0.0, rz = z[i] - 0.0;
+      const double r = std::sqrt(rx * rx + rz * rz);
+      const double s = a + bb * r;
+      const double along = std::sqrt(s * s + q2);
+      const double across = jitter ? std::max(1e-3 * along, angle * r) : 1e-3 * along;
+      const Cov3 c = RayCovariance(rx, rz, r, along, across);
+      c_xx[i] = c.xx;
+      c_xz[i] = c.xz;
+      c_zz[i] = c.zz;
+      range[i] = r;
+      sigma[i] = along;
+    }
+  }
+}
+
 double NoiseModel::Sigma(const ProfilePoint& p) const {
-  double sigma;
-  Eigen::Matrix2d c;
-  Describe(p, &sigma, &c);
+  double r, sigma, c[3];
+  DescribeAll(1, &p.x_m, &p.z_m, &p.resolution_m, &r, &sigma, &c[0], &c[1], &c[2]);
   return sigma;
 }
 
 Eigen::Matrix2d NoiseModel::Covariance(const ProfilePoint& p) const {
-  double sigma;
-  Eigen::Matrix2d c;
-  Describe(p, &sigma, &c);
-  return c;
+  double r, sigma, c[3];
+  DescribeAll(1, &p.x_m, &p.z_m, &p.resolution_m, &r, &sigma, &c[0], &c[1], &c[2]);
+  Eigen::Matrix2d m;
+  m << c[0], c[1], c[1], c[2];
+  return m;
 }
 
 bool NoiseModel::IsValid(std::string* error) const {

@@ -144,19 +144,22 @@ class Extractor {
   const NoiseModel& noise() const { return noise_; }
 
  private:
-  /// Why `profile` cannot be processed (kNone: it can); fills `idx` with its valid points' indices.
-  SkipReason Check(const std::vector<ProfilePoint>& profile, std::vector<int>* idx) const;
+  struct Scratch;
+  /// Why `profile` cannot be processed (kNone: it can); fills the scratch's idx, x, z, res and
+  /// column with its valid points' indices, coordinates, r(k) and columns.
+  SkipReason Check(const std::vector<ProfilePoint>& profile, Scratch* s) const;
 
   ExtractorOptions options_;
   NoiseModel noise_;
   double merge_threshold_ = 0;
   ExtractorSummary summary_;
-  // Per-point buffers of Extract, kept between calls (no allocation per profile once warm).
+  // Per-point buffers of Extract, kept between calls (no allocation per profile once warm); the
+  // valid points' values in structure-of-arrays form (the per-point loops vectorise).
   struct Scratch {
     std::vector<int> idx;
     std::vector<Eigen::Vector2d> pos;
-    std::vector<Eigen::Matrix2d> cov;
-    std::vector<double> sigma, inv_tau, range, weight;
+    std::vector<double> x, z, res, column, cxx, cxz, czz;
+    std::vector<double> sigma, inv_tau, range, weight, ratio, jump;
   };
   Scratch scratch_;
 };

@@ -46,6 +46,10 @@ Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, 
 /// from running moments).
 Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
                  const Eigen::Matrix2d* covariances, size_t n);
+/// The same on points and symmetric covariances in structure-of-arrays form (x_i, z_i and the
+/// covariance's entries xx, xz, zz): the extractor's, without copies.
+Line FitLineFrom(const Line& start, const double* x, const double* z, const double* c_xx,
+                 const double* c_xz, const double* c_zz, size_t n);
 
 /// Puts (alpha, rho) into normal form (rho >= 0, alpha in (-pi, pi]).
 void Normalise(double* alpha_rad, double* rho_m);
@@ -60,5 +64,8 @@ double SameLineChi2(const Line& a, const Line& b);
 /// False when the lines are parallel (|sin(alpha2 - alpha1)| < 1e-9).
 bool Intersect(const Line& l1, const Line& l2, Eigen::Vector2d* point,
                Eigen::Matrix<double, 2, 4>* jacobian = nullptr);
+/// The same with the lines' normals given (n_i = l_i.Normal(), computed once by the caller).
+bool Intersect(const Line& l1, const Line& l2, const Eigen::Vector2d& n1, const Eigen::Vector2d& n2,
+               Eigen::Vector2d* point, Eigen::Matrix<double, 2, 4>* jacobian = nullptr);
 
 }  // namespace civnav::features

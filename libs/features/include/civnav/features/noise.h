@@ -57,43 +57,14 @@ struct NoiseModel {
   double Sigma(const ProfilePoint& p) const;
   /// The point's 2x2 covariance in (x_p, z_p).
   Eigen::Matrix2d Covariance(const ProfilePoint& p) const;
-  /// Sigma and Covariance at once; returns the point's distance from Origin() (one square root
-  /// for the three: the extractor's per-point pass; inline, below).
-  double Describe(const ProfilePoint& p, double* sigma, Eigen::Matrix2d* covariance) const;
+  /// Sigma, covariance and distance from Origin() of n points at once, in structure-of-arrays
+  /// form (the extractor's per-point pass; the loops vectorise): `resolution` is r(k) (read for
+  /// structured light only), the covariance's three distinct entries go to c_xx, c_xz, c_zz.
+  void DescribeAll(size_t n, const double* x, const double* z, const double* resolution,
+                   double* range, double* sigma, double* c_xx, double* c_xz, double* c_zz) const;
 
   /// False with a message naming the field, its value and the violated constraint.
   bool IsValid(std::string* error) const;
 };
-
-// Inline: the extractor's per-point pass calls it for every point.
-inline double NoiseModel::Describe(const ProfilePoint& p, double* sigma,
-                                   Eigen::Matrix2d* covariance) const {
-  const bool sl = kind == Kind::kStructuredLight;
-  const double rx = p.x_m - (sl ? camera_centre_m.x() : 0.0);
-  const double rz = p.z_m - (sl ? camera_centre_m.y() : 0.0);
-  const double range = std::sqrt(rx * rx + rz * rz);
-  double along;
-  if (sl) {
-    along = sigma_px * p.resolution_m;
-  } else {
-    const double s = a_m + b * range;
-    along = std::sqrt(s * s + quantisation_m * quantisation_m / 12.0);
-  }
-  double across = 1e-3 * along;
-  if (!sl && sigma_angle_rad > 0) across = std::max(across, sigma_angle_rad * range);
-  // u = ray / range, v = (-u_z, u_x): along^2 u u^T + across^2 v v^T.
-  double ux = 0, uz = 1;
-  if (range > 0) {
-    // One packed division for both (the same quotients as two scalar ones).
-    const Eigen::Array2d u = Eigen::Array2d(rx, rz) / range;
-    ux = u.x();
-    uz = u.y();
-  }
-  const double a2 = along * along, c2 = across * across;
-  const double xz = (a2 - c2) * ux * uz;
-  *covariance << a2 * ux * ux + c2 * uz * uz, xz, xz, a2 * uz * uz + c2 * ux * ux;
-  *sigma = along;
-  return range;
-}
 
 }  // namespace civnav::features
