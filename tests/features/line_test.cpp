@@ -52,6 +52,55 @@ TEST(FitLine, ExactPointsGiveTheLine) {
   EXPECT_NEAR(l.chi2, 0.0, 1e-12);
 }
 
+// The structure-of-arrays form (the extractor's) is the same computation: the same line to the
+// bit; a looser stop moves it by less than its own standard deviations allow.
+TEST(FitLine, ArraysFormMatchesPointsFormAndLooserStopStaysClose) {
+  const Wall w;
+  std::mt19937 rng(11);
+  std::vector<Eigen::Vector2d> pts;
+  std::vector<Eigen::Matrix2d> covs;
+  Sample(w, &rng, &pts, &covs);
+  std::vector<double> x, z, cxx, cxz, czz;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    x.push_back(pts[i].x());
+    z.push_back(pts[i].y());
+    cxx.push_back(covs[i](0, 0));
+    cxz.push_back(covs[i](0, 1));
+    czz.push_back(covs[i](1, 1));
+  }
+  Line start = FitLine(pts, covs);
+  start.alpha_rad += 0.3 * std::sqrt(start.covariance(0, 0));  // a trial line's offset
+  const Line a = FitLineFrom(start, pts.data(), covs.data(), pts.size());
+  const Line b =
+      FitLineFrom(start, x.data(), z.data(), cxx.data(), cxz.data(), czz.data(), x.size());
+  EXPECT_EQ(a.alpha_rad, b.alpha_rad);
+  EXPECT_EQ(a.rho_m, b.rho_m);
+  EXPECT_EQ(a.chi2, b.chi2);
+  EXPECT_TRUE(a.covariance == b.covariance);
+  const Line c =
+      FitLineFrom(start, x.data(), z.data(), cxx.data(), cxz.data(), czz.data(), x.size(), 0.3);
+  EXPECT_LT(std::abs(c.alpha_rad - a.alpha_rad), 0.3 * std::sqrt(a.covariance(0, 0)));
+  EXPECT_LT(std::abs(c.rho_m - a.rho_m), 0.3 * std::sqrt(a.covariance(1, 1)));
+  EXPECT_NEAR(c.covariance(0, 0), a.covariance(0, 0), 0.05 * a.covariance(0, 0));
+}
+
+// Intersect with the normals given is Intersect.
+TEST(Intersect, GivenNormalsGiveTheSameCorner) {
+  Line l1, l2;
+  l1.alpha_rad = 0.4;
+  l1.rho_m = 2.0;
+  l2.alpha_rad = 2.1;
+  l2.rho_m = 1.5;
+  Eigen::Vector2d p, q;
+  Eigen::Matrix<double, 2, 4> jp, jq;
+  ASSERT_TRUE(Intersect(l1, l2, &p, &jp));
+  ASSERT_TRUE(Intersect(l1, l2, l1.Normal(), l2.Normal(), &q, &jq));
+  EXPECT_TRUE(p == q);
+  EXPECT_TRUE(jp == jq);
+  EXPECT_NEAR(l1.Distance(p), 0.0, 1e-12);
+  EXPECT_NEAR(l2.Distance(p), 0.0, 1e-12);
+}
+
 TEST(FitLine, NormalFormConventions) {
   double a = 0.3, r = -2;
   Normalise(&a, &r);

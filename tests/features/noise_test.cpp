@@ -55,6 +55,34 @@ TEST(NoiseModel, StructuredLightNoiseIsAlongTheRayFromTheCameraCentre) {
   EXPECT_TRUE(m.Origin().isApprox(c));
 }
 
+// The extractor's batch form gives each point's Sigma and Covariance exactly (both kinds, a point
+// at the ray origin included).
+TEST(NoiseModel, DescribeAllMatchesSigmaAndCovariance) {
+  const NoiseModel models[] = {NoiseModel::Lidar(0.005, 0.002, 0.01, 0.001),
+                               NoiseModel::StructuredLight(0.1, Eigen::Vector2d(0.02, -0.01))};
+  for (const NoiseModel& m : models) {
+    std::vector<double> x = {0.0, 0.3, -1.2, 2.5, 0.02}, z = {0.0, 1.1, 3.0, 0.4, -0.01};
+    std::vector<double> res = {0.01, 0.02, 0.15, 0.003, 0.01};
+    const size_t n = x.size();
+    std::vector<double> range(n), sigma(n), cxx(n), cxz(n), czz(n);
+    m.DescribeAll(n, x.data(), z.data(), res.data(), range.data(), sigma.data(), cxx.data(),
+                  cxz.data(), czz.data());
+    for (size_t i = 0; i < n; ++i) {
+      ProfilePoint p;
+      p.x_m = x[i];
+      p.z_m = z[i];
+      p.resolution_m = res[i];
+      EXPECT_EQ(sigma[i], m.Sigma(p));
+      const Eigen::Matrix2d c = m.Covariance(p);
+      EXPECT_EQ(cxx[i], c(0, 0));
+      EXPECT_EQ(cxz[i], c(0, 1));
+      EXPECT_EQ(czz[i], c(1, 1));
+      EXPECT_EQ(range[i], (Eigen::Vector2d(x[i], z[i]) - m.Origin()).norm());
+      EXPECT_GT(c.determinant(), 0.0);
+    }
+  }
+}
+
 TEST(NoiseModel, IsValidNamesTheField) {
   std::string error;
   EXPECT_TRUE(NoiseModel::Lidar(0.01, 0, 0).IsValid(&error));

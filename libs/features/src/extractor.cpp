@@ -11,6 +11,10 @@
 namespace civnav::features {
 namespace {
 
+// Each final segment's maximum-likelihood fit from its trial line stops after a Gauss-Newton
+// step below this many standard deviations (FitLine's 0.01 took a second pass over the points
+// for nearly every segment; docs/corners.md, technique step 4 and "Speed, fourth pass").
+constexpr double kFinalFitStopSigma = 0.3;
 // A piece of a run: valid-point positions [lo, hi] (indices into the run's valid list).
 struct Piece {
   int lo = 0, hi = 0;
@@ -536,7 +540,7 @@ Features Extractor::Extract(const std::vector<ProfilePoint>& profile) {
         const int count = pieces[s].hi - pieces[s].lo + 1;
         const int lo = pieces[s].lo;
         Segment g = segment(FitLineFrom(start, x + lo, z + lo, cxx + lo, cxz + lo, czz + lo,
-                                        static_cast<size_t>(count)),
+                                        static_cast<size_t>(count), kFinalFitStopSigma),
                             lo, pieces[s].hi);
         if (!Finite(g)) {
           ++summary_.degenerate;

@@ -89,7 +89,7 @@ Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
 }
 
 Line FitLineFrom(const Line& start, const double* px, const double* pz, const double* cxx,
-                 const double* cxz, const double* czz, size_t n) {
+                 const double* cxz, const double* czz, size_t n, double stop_sigma) {
   if (n < 2) throw std::invalid_argument("FitLineFrom: needs >= 2 points");
   Line line = start;
   // Gauss-Newton on the whitened residuals e_i = (n^T p_i - rho) / s_i(alpha), s_i^2 = n^T S_i n:
@@ -103,6 +103,7 @@ Line FitLineFrom(const Line& start, const double* px, const double* pz, const do
   double jr[kBlock], ja[kBlock], ee[kBlock], sn0[kBlock], sn1[kBlock], inv_s2[kBlock],
       inv_s[kBlock];
   Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
+  const double stop2 = stop_sigma * stop_sigma;
   for (int step = 0; step < 10; ++step) {
     const double ca = std::cos(line.alpha_rad), sa = std::sin(line.alpha_rad);
     const double n0 = ca, n1 = sa, t0 = -sa, t1 = ca, rho = line.rho_m;
@@ -140,8 +141,8 @@ Line FitLineFrom(const Line& start, const double* px, const double* pz, const do
     line.rho_m += delta(1);
     Normalise(&line.alpha_rad, &line.rho_m);
     // Converged when the step is small against the line's own uncertainty (whitened length
-    // below 0.01 standard deviations); the covariance is that of the point before the step.
-    if (delta.dot(info * delta) < 1e-4) break;
+    // below stop_sigma standard deviations); the covariance is that of the point before the step.
+    if (delta.dot(info * delta) < stop2) break;
   }
   line.covariance = info.inverse();
   return line;

@@ -47,9 +47,11 @@ Line FitLine(const Eigen::Vector2d* points, const Eigen::Matrix2d* covariances, 
 Line FitLineFrom(const Line& start, const Eigen::Vector2d* points,
                  const Eigen::Matrix2d* covariances, size_t n);
 /// The same on points and symmetric covariances in structure-of-arrays form (x_i, z_i and the
-/// covariance's entries xx, xz, zz): the extractor's, without copies.
+/// covariance's entries xx, xz, zz): the extractor's, without copies. Stops after the first step
+/// whose whitened length is below `stop_sigma` standard deviations (0.01 as FitLine; at most 10
+/// steps); the covariance and chi2 are those at the point before that step.
 Line FitLineFrom(const Line& start, const double* x, const double* z, const double* c_xx,
-                 const double* c_xz, const double* c_zz, size_t n);
+                 const double* c_xz, const double* c_zz, size_t n, double stop_sigma = 0.01);
 
 /// Puts (alpha, rho) into normal form (rho >= 0, alpha in (-pi, pi]).
 void Normalise(double* alpha_rad, double* rho_m);
