@@ -55,12 +55,11 @@ TEST(FitLine, ExactPointsGiveTheLine) {
 // The structure-of-arrays form (the extractor's) is the same computation: the same line to the
 // bit; a looser stop moves it by less than its own standard deviations allow.
 TEST(FitLine, ArraysFormMatchesPointsFormAndLooserStopStaysClose) {
-  const Wall w;
   std::mt19937 rng(11);
   std::vector<Eigen::Vector2d> pts;
   std::vector<Eigen::Matrix2d> covs;
-  Sample(w, &rng, &pts, &covs);
   std::vector<double> x, z, cxx, cxz, czz;
+  Sample(Wall(), &rng, &pts, &covs);
   for (size_t i = 0; i < pts.size(); ++i) {
     x.push_back(pts[i].x());
     z.push_back(pts[i].y());
@@ -86,11 +85,13 @@ TEST(FitLine, ArraysFormMatchesPointsFormAndLooserStopStaysClose) {
 
 // Intersect with the normals given is Intersect.
 TEST(Intersect, GivenNormalsGiveTheSameCorner) {
-  Line l1, l2;
-  l1.alpha_rad = 0.4;
-  l1.rho_m = 2.0;
-  l2.alpha_rad = 2.1;
-  l2.rho_m = 1.5;
+  auto line = [](double alpha, double rho) {
+    Line l;
+    l.alpha_rad = alpha;
+    l.rho_m = rho;
+    return l;
+  };
+  const Line l1 = line(0.4, 2.0), l2 = line(2.1, 1.5);
   Eigen::Vector2d p, q;
   Eigen::Matrix<double, 2, 4> jp, jq;
   ASSERT_TRUE(Intersect(l1, l2, &p, &jp));
