@@ -1,4 +1,4 @@
-#!/bin/sh
+#!/bin/bash
 # Localization-only mode and the ToA baseline on CMU Plaza 1 (docs/beacons.md). The "saved map" is
 # the log's GT_BEACONS (the data set's survey, *_TL.txt) written to a beacons.csv with 0.1 m sigma:
 # for this evaluation ONLY; beacon-slam reads it from the file, never from a GT_* channel.
