@@ -24,6 +24,7 @@
 #include "apps_test_util.h"
 #include "civnav/runtime/validate.h"
 #include "log_events.h"
+#include "valid_messages.h"
 
 namespace civnav {
 namespace {
@@ -42,16 +43,7 @@ const std::string kConfigDir = std::string(CIVNAV_SOURCE_DIR) + "/config/";
 
 template <class T>
 std::vector<T> Valid(const std::vector<Event>& events, const std::string& channel) {
-  std::vector<T> out;
-  for (const Event& e : events) {
-    if (e.channel != channel) continue;
-    T m;
-    EXPECT_EQ(m.decode(e.data.data(), 0, static_cast<int>(e.data.size())),
-              static_cast<int>(e.data.size()));
-    EXPECT_EQ(runtime::Validate(m), "") << channel;  // finite, in range
-    out.push_back(m);
-  }
-  return out;
+  return apps_test::ValidMessages<T>(events, channel);
 }
 
 int RunSlam(const std::string& config, const std::string& in, const Dir& d, const std::string& tag,
@@ -92,11 +84,7 @@ size_t TumRows(const std::string& path) {
   size_t rows = 0;
   while (std::getline(in, line)) {
     double v[8];
-    EXPECT_EQ(std::sscanf(line.c_str(), "%lf %lf %lf %lf %lf %lf %lf %lf", &v[0], &v[1], &v[2],
-                          &v[3], &v[4], &v[5], &v[6], &v[7]),
-              8)
-        << line;
-    for (double x : v) EXPECT_TRUE(std::isfinite(x)) << line;
+    apps_test::ReadTumRow(line, v);
     ++rows;
   }
   return rows;

@@ -26,6 +26,7 @@
 #include "civnav/runtime/validate.h"
 #include "log_events.h"
 #include "tag_score.h"  // bench/beacons: tags.csv against GT_TAG_POSES
+#include "valid_messages.h"
 
 namespace civnav {
 namespace {
@@ -42,16 +43,7 @@ using apps_test::WriteEvent;
 // Every message on `channel`, decoded exactly and valid (so finite).
 template <class T>
 std::vector<T> Messages(const std::vector<Event>& events, const std::string& channel) {
-  std::vector<T> out;
-  for (const Event& e : events) {
-    if (e.channel != channel) continue;
-    T m;
-    EXPECT_EQ(m.decode(e.data.data(), 0, static_cast<int>(e.data.size())),
-              static_cast<int>(e.data.size()));
-    EXPECT_EQ(runtime::Validate(m), "") << channel;
-    out.push_back(m);
-  }
-  return out;
+  return apps_test::ValidMessages<T>(events, channel);
 }
 
 std::string Url(const std::string& path, const std::string& query) {
@@ -162,11 +154,7 @@ Errors ScorePath(const std::string& tum, const std::vector<pose2d_t>& truth, siz
   std::string line;
   while (std::getline(in, line)) {
     double v[8];
-    EXPECT_EQ(std::sscanf(line.c_str(), "%lf %lf %lf %lf %lf %lf %lf %lf", &v[0], &v[1], &v[2],
-                          &v[3], &v[4], &v[5], &v[6], &v[7]),
-              8)
-        << line;
-    for (double x : v) EXPECT_TRUE(std::isfinite(x)) << line;
+    apps_test::ReadTumRow(line, v);
     EXPECT_NEAR(v[6] * v[6] + v[7] * v[7], 1.0, 1e-9) << line;
     if (!t.empty()) {
       EXPECT_GE(v[0], t.back()) << line;
