@@ -258,7 +258,13 @@ void BeaconSlamNode::OnOdometry(runtime::Context& ctx, const odometry_t& msg) {
       const CpuTimer timer(&filter_cpu_s_);
       ok = baseline_
                ? baseline_->Odometry(msg.utime, msg.dx_m, msg.dy_m, msg.dtheta_rad, Covariance(msg))
-               : slam_.Odometry(msg.utime, msg.dx_m, msg.dy_m, msg.dtheta_rad);
+               : slam_.Odometry(msg.utime, msg.dx_m, msg.dy_m, msg.dtheta_rad, Covariance(msg));
+    }
+    if (Counts().odometry_covariance_invalid > before.odometry_covariance_invalid) {
+      ctx.Count("odometry_covariance_invalid",
+                "odometry utime " + std::to_string(msg.utime) +
+                    ": covariance not finite, symmetric and positive semi-definite; the [motion] "
+                    "model is used");
     }
     if (!ok) {
       const std::string detail = "odometry utime " + std::to_string(msg.utime) + ": increment (" +
@@ -641,6 +647,9 @@ void BeaconSlamNode::Finish(runtime::Context& ctx) {
     ctx.SetSummaryField("range_scale", cal.scale);
     ctx.SetSummaryField("range_bias_m", cal.bias_m);
     ctx.SetSummaryField("range_sigma_m", slam_.RangeSigma());
+  }
+  if (!baseline_ && mode_ != Mode::kToa) {
+    ctx.SetSummaryField("odometry_covariance_used", std::to_string(c.odometry_covariance_used));
   }
   ctx.SetSummaryField("filter_cpu_s", filter_cpu_s_);
   if (!options_.results_dir.empty()) WriteResults(r);

@@ -49,6 +49,8 @@ bool BeaconSlamSettings::IsValid(std::string* error) const {
                error) &&
          Check(pos(motion.max_step_rad), "motion.max_step_rad", motion.max_step_rad, "must be > 0",
                error) &&
+         Check(nonneg(motion.reported_floor_scale), "motion.reported_floor_scale",
+               motion.reported_floor_scale, "must be >= 0", error) &&
          Check(nonneg(heading_bias.prior_sigma_rad_per_m) &&
                    nonneg(heading_bias.walk_sigma_rad_per_m),
                "heading_bias.*", 0, "must be >= 0", error) &&
@@ -96,6 +98,10 @@ BeaconSlamSettings LoadBeaconSlamSettings(const Config& c) {
   m.sigma_theta_rad = c.GetDoubleOr("motion", "sigma_theta_rad", m.sigma_theta_rad, nonneg);
   m.max_step_m = c.GetDoubleOr("motion", "max_step_m", m.max_step_m, pos);
   m.max_step_rad = c.GetDoubleOr("motion", "max_step_rad", m.max_step_rad, pos);
+  m.use_reported_covariance =
+      c.GetBoolOr("motion", "use_reported_covariance", m.use_reported_covariance);
+  m.reported_floor_scale =
+      c.GetDoubleOr("motion", "reported_floor_scale", m.reported_floor_scale, nonneg);
 
   HeadingBiasModel& h = s.heading_bias;
   h.prior_sigma_rad_per_m =

@@ -79,6 +79,39 @@ Pose2 Compose(const Pose2& a, double dx, double dy, double dtheta) {
   return r;
 }
 
+/// Cholesky factor (row-major lower triangle) of a symmetric 3x3 `c` that may be semi-definite:
+/// a pivot within `tol` of zero gives a zero column, provided what remains below it is zero too
+/// (r^2 <= tol * c_ii). False when `c` is not positive semi-definite to that tolerance.
+bool SemiDefiniteCholesky(const std::array<double, 9>& c, double tol, std::array<double, 9>* l) {
+  std::array<double, 9>& L = *l;
+  L.fill(0.0);
+  for (int j = 0; j < 3; ++j) {
+    double d = c[4 * j];
+    for (int k = 0; k < j; ++k) d -= L[3 * j + k] * L[3 * j + k];
+    if (d < -tol) return false;
+    const bool zero_pivot = d <= tol;
+    if (!zero_pivot) L[4 * j] = std::sqrt(d);
+    for (int i = j + 1; i < 3; ++i) {
+      double r = c[3 * i + j];
+      for (int k = 0; k < j; ++k) r -= L[3 * i + k] * L[3 * j + k];
+      if (zero_pivot) {
+        if (r * r > tol * std::max(c[4 * i], 0.0)) return false;
+      } else {
+        L[3 * i + j] = r / L[4 * j];
+      }
+    }
+  }
+  return true;
+}
+
+/// The [motion] model's sigmas of one increment (x and y; heading).
+void ModelSigmas(const MotionNoise& m, double dx, double dy, double dtheta, double* s_xy,
+                 double* s_th) {
+  const double ds = std::hypot(dx, dy);
+  *s_xy = m.sigma_xy_m + m.sigma_xy_per_m * ds;
+  *s_th = m.sigma_theta_rad + m.sigma_theta_per_rad * std::fabs(dtheta) + m.sigma_theta_per_m * ds;
+}
+
 /// What a step's ranges do in the particles, parallel to the observation's measurements.
 struct RangeJob {
   uint32_t index = 0;
@@ -201,13 +234,29 @@ class BeaconSlam::Particles
  public:
   /// The motion step of every particle: a sample of the odometry increment (robot frame) with
   /// the particle's heading bias, appended to its path. Weights do not change.
-  void Predict(double dx, double dy, double dtheta) {
-    const MotionNoise& m = settings.motion;
+  /// With `lower` (the Cholesky factor of the increment's covariance, row-major, dx dy dtheta),
+  /// the noise is lower * (three standard normals) instead of the [motion] model's.
+  void Predict(double dx, double dy, double dtheta, const std::array<double, 9>* lower = nullptr) {
     const double ds = std::hypot(dx, dy);
-    const double s_xy = m.sigma_xy_m + m.sigma_xy_per_m * ds;
-    const double s_th =
-        m.sigma_theta_rad + m.sigma_theta_per_rad * std::fabs(dtheta) + m.sigma_theta_per_m * ds;
+    double s_xy = 0.0, s_th = 0.0;
+    ModelSigmas(settings.motion, dx, dy, dtheta, &s_xy, &s_th);
     const double walk = settings.heading_bias.walk_sigma_rad_per_m * std::sqrt(ds);
+    if (lower != nullptr) {
+      const std::array<double, 9>& L = *lower;
+      for (auto& part : m_particles) {
+        ParticleState& p = *part.d;
+        const double z0 = Normal(1.0);
+        const double z1 = Normal(1.0);
+        const double z2 = Normal(1.0);
+        const double ex = L[0] * z0;
+        const double ey = L[3] * z0 + L[4] * z1;
+        const double eth = L[6] * z0 + L[7] * z1 + L[8] * z2;
+        p.pose = Compose(p.pose, dx + ex, dy + ey, dtheta + eth + p.heading_bias * ds);
+        p.heading_bias += Normal(walk);
+        store.Append(p.path, p.pose);
+      }
+      return;
+    }
     for (auto& part : m_particles) {
       ParticleState& p = *part.d;
       const double dth = dtheta + Normal(s_th) + p.heading_bias * ds;
@@ -487,7 +536,27 @@ void BeaconSlam::SeedBeacon(int32_t id, const BeaconHypothesis& b) {
   ++counters_.beacons_initialised;
 }
 
-bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
+ReportedCovariance CheckReportedCovariance(const std::array<double, 9>& c) {
+  ReportedCovariance r;
+  for (double v : c) r.given = r.given || v != 0.0;
+  if (!r.given) return r;
+  for (double v : c) {
+    if (!std::isfinite(v)) return r;
+  }
+  const double scale = std::max({std::fabs(c[0]), std::fabs(c[4]), std::fabs(c[8])});
+  const double tol = 1e-9 * scale;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < i; ++j) {
+      if (std::fabs(c[3 * i + j] - c[3 * j + i]) > tol) return r;
+    }
+  }
+  r.valid = SemiDefiniteCholesky(c, tol, &r.lower);
+  if (!r.valid) r.lower.fill(0.0);
+  return r;
+}
+
+bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta,
+                          const std::array<double, 9>& covariance) {
   if (!(std::isfinite(dx) && std::isfinite(dy) && std::isfinite(dtheta))) {
     ++counters_.nonfinite_odometry;
     return false;
@@ -499,17 +568,41 @@ bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
   }
   ++counters_.odometry;
   odom_ = Compose(odom_, dx, dy, dtheta);
+  const MotionNoise& m = settings_.motion;
+  double s_xy = 0.0, s_th = 0.0;
+  ModelSigmas(m, dx, dy, dtheta, &s_xy, &s_th);
+  // The increment's noise: the reported covariance (plus the floor) when it is given, valid and
+  // to be used; else the model's sigmas. Per step, the variances of x + y and of the heading.
+  double var_xy2 = 2.0 * s_xy * s_xy, var_th = s_th * s_th;
+  std::array<double, 9> lower{};
+  bool reported = false;
+  if (m.use_reported_covariance) {
+    const ReportedCovariance r = CheckReportedCovariance(covariance);
+    if (r.given && !r.valid) ++counters_.odometry_covariance_invalid;
+    if (r.valid) {
+      std::array<double, 9> c = covariance;
+      lower = r.lower;
+      const double f2 = m.reported_floor_scale * m.reported_floor_scale;
+      if (f2 > 0.0) {
+        // The floor adds to the diagonal only: still positive semi-definite.
+        c[0] += f2 * s_xy * s_xy;
+        c[4] += f2 * s_xy * s_xy;
+        c[8] += f2 * s_th * s_th;
+        SemiDefiniteCholesky(c, 1e-9 * std::max({c[0], c[4], c[8]}), &lower);
+      }
+      reported = true;
+      ++counters_.odometry_covariance_used;
+      var_xy2 = c[0] + c[4];
+      var_th = c[8];
+    }
+  }
   {
-    // How well the odometry alone knows this pose from the start, by the motion model: the
+    // How well the odometry alone knows this pose from the start, by the motion noise: the
     // weight of a beacon seeded here in the fit of the map to its seeds (Gauge()).
-    const MotionNoise& m = settings_.motion;
     const double ds = std::hypot(dx, dy);
-    const double s_xy = m.sigma_xy_m + m.sigma_xy_per_m * ds;
-    const double s_th =
-        m.sigma_theta_rad + m.sigma_theta_per_rad * std::fabs(dtheta) + m.sigma_theta_per_m * ds;
     const double bias = settings_.heading_bias.prior_sigma_rad_per_m * distance_m_;
-    odo_var_theta_ += s_th * s_th;
-    odo_var_xy_ += 2.0 * s_xy * s_xy + (odo_var_theta_ + bias * bias) * ds * ds;
+    odo_var_theta_ += var_th;
+    odo_var_xy_ += var_xy2 + (odo_var_theta_ + bias * bias) * ds * ds;
     distance_m_ += ds;
   }
   path_utime_.push_back(utime);
@@ -519,7 +612,7 @@ bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta) {
   // (leaving equal weights) or was above the threshold; executeOn would resample nothing here.
   // What it would cost is two passes of exp over the weights for its statistics.
   particles_->jobs.clear();
-  particles_->Predict(dx, dy, dtheta);
+  particles_->Predict(dx, dy, dtheta, reported ? &lower : nullptr);
   ++counters_.steps;
   if (particles_->store.CollectDue()) {
     particles_->store.Collect(particles_->Maps(), particles_->Paths());

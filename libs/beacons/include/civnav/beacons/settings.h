@@ -7,7 +7,7 @@
 //                 sigma_min_m = 0.01, sigma_max_m = 2
 //   [motion]      sigma_xy_per_m = 0.02, sigma_xy_m = 0.002, sigma_theta_per_rad = 0.02,
 //                 sigma_theta_per_m = 0.002, sigma_theta_rad = 0.0005, max_step_m = 5,
-//                 max_step_rad = 1.5
+//                 max_step_rad = 1.5, use_reported_covariance = true, reported_floor_scale = 0
 //   [heading_bias] prior_sigma_rad_per_m = 0.0005, walk_sigma_rad_per_m = 0.00002 (per sqrt(m))
 //   [calibration] mode = global | none, scale_prior_sigma = 0.03, bias_prior_sigma_m = 0.3,
 //                 scale_walk_sigma = 0.0002, bias_walk_sigma_m = 0.002 (per range update)
@@ -37,6 +37,12 @@ struct MotionNoise {
   double sigma_theta_rad = 0.0005;
   double max_step_m = 5.0;  ///< a larger increment is rejected as a jump
   double max_step_rad = 1.5;
+  /// An increment that comes with a valid covariance (odometry_t.covariance not all zero) is
+  /// sampled from that covariance instead of the sigmas above.
+  bool use_reported_covariance = true;
+  /// With a reported covariance, the sigmas above times this scale are added (as variances, on
+  /// the diagonal) to it: a floor for a source that claims too little. 0: the covariance alone.
+  double reported_floor_scale = 0.0;
 };
 
 /// Heading bias state of each particle: theta += bias * |step|, bias a random walk.

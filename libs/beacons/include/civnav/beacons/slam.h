@@ -60,7 +60,23 @@ struct Counters {
   uint64_t outliers = 0;  ///< particle-range pairs judged outliers (not a rejection of input)
   /// Mirror images decided by the odometry-frame samples (particles on the other re-seeded).
   uint64_t mirrors_decided = 0;
+  /// Accepted odometry steps whose reported covariance drove the motion noise ([motion]
+  /// use_reported_covariance), and those whose covariance was given (not all zero) but invalid
+  /// (not finite, not symmetric or not positive semi-definite): the [motion] model was used.
+  /// Neither rejects the increment.
+  uint64_t odometry_covariance_used = 0, odometry_covariance_invalid = 0;
 };
+
+/// A reported odometry covariance (row-major, dx dy dtheta) checked for use as motion noise:
+/// finite, symmetric to 1e-9 of its largest diagonal element, positive semi-definite (to the same
+/// tolerance). `lower` is a Cholesky factor (row-major lower triangle, L L^T = C; a column whose
+/// pivot is zero within the tolerance is zero, so semi-definite covariances factor too).
+struct ReportedCovariance {
+  bool given = false;  ///< not all zero
+  bool valid = false;  ///< given and passed the checks
+  std::array<double, 9> lower{};
+};
+ReportedCovariance CheckReportedCovariance(const std::array<double, 9>& covariance);
 
 class BeaconSlam {
  public:
@@ -79,8 +95,16 @@ class BeaconSlam {
   /// particle's own pose, as a trilaterated beacon is (chi2 unused).
   void SeedBeacon(int32_t id, const BeaconHypothesis& odometry_frame);
 
-  /// An odometry increment (robot frame at the start of the step). False when rejected.
-  bool Odometry(int64_t utime, double dx_m, double dy_m, double dtheta_rad);
+  /// An odometry increment (robot frame at the start of the step) and, optionally, the source's
+  /// covariance of it (row-major, dx dy dtheta; all zero: not given). With [motion]
+  /// use_reported_covariance and a valid covariance (CheckReportedCovariance), each particle's
+  /// increment noise is drawn from that covariance (its full Cholesky factor, so correlations are
+  /// kept) plus the floor [motion] reported_floor_scale^2 times the [motion] model's variances
+  /// (diagonal); otherwise from the [motion] model. An invalid covariance is counted
+  /// (Counters::odometry_covariance_invalid) and the model is used. False when the increment is
+  /// rejected.
+  bool Odometry(int64_t utime, double dx_m, double dy_m, double dtheta_rad,
+                const std::array<double, 9>& covariance = {});
   /// Ranges taken at one instant. Returns how many were used (others counted).
   int Ranges(int64_t utime, const std::vector<RangeReading>& ranges);
 
