@@ -4,6 +4,7 @@
 #include <mrpt/bayes/CParticleFilterCapable.h>
 #include <mrpt/random/RandomGenerators.h>
 
+#include <array>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -331,6 +332,134 @@ TEST(BeaconSlam, HeavyTailsSurviveNonLineOfSight) {
   EXPECT_LT(AlignedMaxError(slam, beacons), 0.05);
   EXPECT_LT(MaxError(slam, beacons), 1.2);
   EXPECT_GT(slam.counters().outliers, 0u);
+}
+
+// The x, y and heading spread of the particles after `steps` straight 0.2 m steps (no ranges:
+// equal weights), each with `covariance` (all zero: not given). PoseCovariance() is about the
+// best particle (here the first), which adds its own offset from the mean: averaged over seeds
+// 1-5, it is about twice the spread's variance.
+std::array<double, 3> SpreadAfterSteps(const BeaconSlamSettings& s,
+                                       const std::array<double, 9>& covariance, int steps,
+                                       Counters* counters = nullptr) {
+  std::array<double, 3> sum{};
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    BeaconSlamSettings si = s;
+    si.seed = seed;
+    BeaconSlam slam(si);
+    for (int k = 1; k <= steps; ++k) EXPECT_TRUE(slam.Odometry(k, 0.2, 0.0, 0.0, covariance));
+    if (counters) *counters = slam.counters();
+    const std::array<double, 9> c = slam.PoseCovariance();
+    for (int i = 0; i < 3; ++i) sum[i] += c[4 * i] / 5.0;
+  }
+  return sum;
+}
+
+BeaconSlamSettings MotionOnlySettings() {
+  BeaconSlamSettings s = Settings(200);
+  s.heading_bias.prior_sigma_rad_per_m = 0.0;  // the motion noise alone spreads the particles
+  s.heading_bias.walk_sigma_rad_per_m = 0.0;
+  return s;
+}
+
+TEST(BeaconSlam, ReportedOdometryCovarianceKeepsTheParticlesSpreadTiny) {
+  // 1 mm in x and y and 0.03 mrad in heading per step, as MRPT's RO-SLAM demo log states,
+  // against the [motion] model's 6 mm and 0.9 mrad for a 0.2 m step.
+  const std::array<double, 9> tiny{1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-9};
+  Counters used, model;
+  const BeaconSlamSettings s = MotionOnlySettings();
+  const auto r = SpreadAfterSteps(s, tiny, 50, &used);
+  const auto m = SpreadAfterSteps(s, {}, 50, &model);
+  EXPECT_EQ(used.odometry_covariance_used, 50u);
+  EXPECT_EQ(used.odometry_covariance_invalid, 0u);
+  EXPECT_EQ(model.odometry_covariance_used, 0u);
+  // Per step 1e-6 in x and y, 1e-9 in heading; 50 steps, twice that on average (above).
+  const double var_xy = 50 * 1e-6, var_th = 50 * 1e-9;
+  EXPECT_GT(r[2], var_th);
+  EXPECT_LT(r[2], 4.0 * var_th);
+  EXPECT_GT(r[0], var_xy);
+  EXPECT_LT(r[0], 4.0 * var_xy);
+  EXPECT_LT(r[1], 4.0 * var_xy);  // across the path the heading adds about 3 %
+  // The model spreads them far more: 36x the variance in x, 800x in heading.
+  EXPECT_GT(m[0], 5.0 * r[0]);
+  EXPECT_GT(m[1], 5.0 * r[1]);
+  EXPECT_GT(m[2], 100.0 * r[2]);
+
+  // Off, or a covariance all zero: the model, draw for draw.
+  BeaconSlamSettings off = s;
+  off.motion.use_reported_covariance = false;
+  const auto o = SpreadAfterSteps(off, tiny, 50, &used);
+  EXPECT_EQ(used.odometry_covariance_used, 0u);
+  EXPECT_EQ(o, m);
+
+  // The floor adds (scale x the model's sigmas)^2: scale 1 gives the model's spread plus the
+  // covariance's.
+  BeaconSlamSettings floor = s;
+  floor.motion.reported_floor_scale = 1.0;
+  const auto f = SpreadAfterSteps(floor, tiny, 50);
+  EXPECT_GT(f[0], 0.5 * m[0]);
+  EXPECT_GT(f[2], 0.5 * m[2]);
+}
+
+TEST(BeaconSlam, InvalidReportedCovarianceIsCountedAndTheModelUsed) {
+  const BeaconSlamSettings s = MotionOnlySettings();
+  BeaconSlam reference(s);
+  BeaconSlam slam(s);
+  const double nan = std::nan("");
+  const std::vector<std::array<double, 9>> invalid = {
+      {nan, 0, 0, 0, 1e-6, 0, 0, 0, 1e-9},         // not finite
+      {1e-6, 0, 0, 0, INFINITY, 0, 0, 0, 1e-9},    // not finite
+      {1e-6, 5e-7, 0, 0, 1e-6, 0, 0, 0, 1e-9},     // not symmetric
+      {-1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-9},       // a negative variance
+      {1e-6, 2e-6, 0, 2e-6, 1e-6, 0, 0, 0, 1e-9},  // correlation > 1: not semi-definite
+      {0, 1e-6, 0, 1e-6, 0, 0, 0, 0, 0},           // zero variances, non-zero covariance
+  };
+  int64_t t = 0;
+  for (const auto& c : invalid) {
+    ++t;
+    EXPECT_TRUE(slam.Odometry(t, 0.2, 0.01, 0.05, c));  // the increment is still used
+    EXPECT_TRUE(reference.Odometry(t, 0.2, 0.01, 0.05));
+  }
+  EXPECT_EQ(slam.counters().odometry_covariance_invalid, invalid.size());
+  EXPECT_EQ(slam.counters().odometry_covariance_used, 0u);
+  EXPECT_EQ(slam.counters().odometry, invalid.size());
+  // The [motion] model was used: the same draws as without a covariance.
+  const auto a = slam.BestPath(), b = reference.BestPath();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].x, b[i].x);
+    EXPECT_EQ(a[i].y, b[i].y);
+    EXPECT_EQ(a[i].theta, b[i].theta);
+  }
+  EXPECT_EQ(slam.PoseCovariance(), reference.PoseCovariance());
+  // A rejected increment does not look at its covariance.
+  EXPECT_FALSE(slam.Odometry(++t, 100.0, 0, 0, invalid[0]));
+  EXPECT_EQ(slam.counters().odometry_covariance_invalid, invalid.size());
+}
+
+TEST(ReportedCovariance, FactorsDefiniteAndSemiDefiniteCovariances) {
+  // MRPT's Gaussian odometry model: correlated; and one with no heading noise (semi-definite).
+  const std::vector<std::array<double, 9>> good = {
+      {1.2e-6, 3e-7, -1e-8, 3e-7, 1.1e-6, 1e-8, -1e-8, 1e-8, 1.5e-9},
+      {1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 0},
+      {1e-6, 1e-6, 0, 1e-6, 1e-6, 0, 0, 0, 1e-9},  // x and y fully correlated
+  };
+  for (const auto& c : good) {
+    const ReportedCovariance r = CheckReportedCovariance(c);
+    ASSERT_TRUE(r.given && r.valid);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        double llt = 0;
+        for (int k = 0; k < 3; ++k) llt += r.lower[3 * i + k] * r.lower[3 * j + k];
+        EXPECT_NEAR(llt, c[3 * i + j], 1e-15) << i << j;
+        if (j > i) {
+          EXPECT_EQ(r.lower[3 * i + j], 0.0);
+        }
+      }
+    }
+  }
+  const ReportedCovariance none = CheckReportedCovariance({});
+  EXPECT_FALSE(none.given);
+  EXPECT_FALSE(none.valid);
 }
 
 }  // namespace
