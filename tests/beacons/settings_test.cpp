@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 namespace civnav::beacons {
@@ -33,6 +34,8 @@ TEST(BeaconSlamSettings, ShippedFileHoldsTheDefaults) {
   EXPECT_EQ(s.range.max_range_m, d.range.max_range_m);
   EXPECT_EQ(s.motion.sigma_xy_per_m, d.motion.sigma_xy_per_m);
   EXPECT_EQ(s.motion.max_step_rad, d.motion.max_step_rad);
+  EXPECT_EQ(s.motion.use_reported_covariance, d.motion.use_reported_covariance);
+  EXPECT_EQ(s.motion.reported_floor_scale, d.motion.reported_floor_scale);
   EXPECT_EQ(s.heading_bias.prior_sigma_rad_per_m, d.heading_bias.prior_sigma_rad_per_m);
   EXPECT_EQ(s.calibration.enabled, d.calibration.enabled);
   EXPECT_EQ(s.calibration.bias_prior_sigma_m, d.calibration.bias_prior_sigma_m);
@@ -56,6 +59,23 @@ TEST(BeaconSlamSettings, ValuesAreReadAndPassedOn) {
   EXPECT_EQ(s.init.sigma_m, 0.3);  // and noise
   EXPECT_FALSE(s.calibration.enabled);
   EXPECT_EQ(s.init.min_samples, 5);
+}
+
+TEST(BeaconSlamSettings, ReportedCovarianceKeys) {
+  const BeaconSlamSettings d;  // on, no floor, by default
+  EXPECT_TRUE(d.motion.use_reported_covariance);
+  EXPECT_EQ(d.motion.reported_floor_scale, 0.0);
+  const BeaconSlamSettings s = LoadBeaconSlamSettings(Config::FromString(
+      "[motion]\nuse_reported_covariance = false\nreported_floor_scale = 0.25\n"));
+  EXPECT_FALSE(s.motion.use_reported_covariance);
+  EXPECT_EQ(s.motion.reported_floor_scale, 0.25);
+  EXPECT_NE(ErrorOf("[motion]\nreported_floor_scale = -1\n").find("reported_floor_scale"),
+            std::string::npos);
+  BeaconSlamSettings bad;
+  bad.motion.reported_floor_scale = std::nan("");
+  std::string error;
+  EXPECT_FALSE(bad.IsValid(&error));
+  EXPECT_NE(error.find("reported_floor_scale"), std::string::npos) << error;
 }
 
 TEST(BeaconSlamSettings, NoiseEstimateAndOutputFrameKeys) {
