@@ -474,6 +474,47 @@ TEST(BeaconSlamProgram, BadInputIsCountedAndNothingNonFiniteIsPublished) {
   }
 }
 
+// The odometry's own covariance drives the motion noise when it is given and valid; an invalid
+// one is counted (odometry_covariance_invalid) and the [motion] model used, the increment kept.
+TEST(BeaconSlamProgram, ReportedOdometryCovarianceIsUsedAndInvalidOnesCounted) {
+  Dir d("bslam_cov");
+  {
+    lcm::LogFile log(d / "cov.lcmlog", "w");
+    double x = 0;
+    for (int k = 0; k <= 30; ++k) {
+      odometry_t o{};
+      o.utime = 1000000 + k * 100000;
+      o.dx_m = k == 0 ? 0.0 : 0.2;
+      x += o.dx_m;
+      o.x_m = x;
+      if (k >= 1 && k <= 20) {
+        o.covariance[0][0] = o.covariance[1][1] = 1e-6;
+        o.covariance[2][2] = 1e-9;
+      }
+      // The runtime rejects a message with a NaN anywhere (`nan`) before the node sees it.
+      if (k == 21) o.covariance[0][0] = std::nan("");
+      if (k == 22) o.covariance[0][1] = 1e-6;   // not symmetric
+      if (k == 23) o.covariance[2][2] = -1e-9;  // not positive semi-definite
+      WriteEvent(&log, "CIVNAV_ODOMETRY", o);
+    }
+  }
+  std::string out;
+  ASSERT_EQ(RunSlam(kShipped, d / "cov.lcmlog", d / "out.lcmlog", "", "", &out), 0) << out;
+  EXPECT_EQ(Field(out, "odometry_covariance_used"), "20") << out;
+  EXPECT_NE(out.find("odometry_covariance_invalid 2"), std::string::npos) << out;
+  EXPECT_NE(out.find("nan 1"), std::string::npos) << out;
+  EXPECT_EQ(Field(out, "steps"), "29") << out;  // the two invalid ones are steps too
+  for (const auto& p : Messages<pose2d_t>(ReadEvents(d / "out.lcmlog"), "CIVNAV_ROBOT_POSE")) {
+    EXPECT_TRUE(std::isfinite(p.x_m) && std::isfinite(p.covariance[0][0]));
+  }
+  std::string cfg = ReadText(kShipped);
+  cfg.replace(cfg.find("use_reported_covariance = true"), 30, "use_reported_covariance = false");
+  WriteText(d / "off.ini", cfg);
+  ASSERT_EQ(RunSlam(d / "off.ini", d / "cov.lcmlog", d / "out2.lcmlog", "", "", &out), 0) << out;
+  EXPECT_EQ(Field(out, "odometry_covariance_used"), "0") << out;
+  EXPECT_EQ(out.find("odometry_covariance_invalid"), std::string::npos) << out;
+}
+
 // The beacons of GT_BEACONS as an MRPT beacon map file (as beacon-slam writes beacons.mrpt).
 void WriteMrptMap(const beacon_map_t& truth, double sigma, const std::string& path) {
   mrpt::maps::CBeaconMap bm;
