@@ -238,8 +238,6 @@ class BeaconSlam::Particles
   /// the noise is lower * (three standard normals) instead of the [motion] model's.
   void Predict(double dx, double dy, double dtheta, const std::array<double, 9>* lower = nullptr) {
     const double ds = std::hypot(dx, dy);
-    double s_xy = 0.0, s_th = 0.0;
-    ModelSigmas(settings.motion, dx, dy, dtheta, &s_xy, &s_th);
     const double walk = settings.heading_bias.walk_sigma_rad_per_m * std::sqrt(ds);
     if (lower != nullptr) {
       const std::array<double, 9>& L = *lower;
@@ -257,6 +255,8 @@ class BeaconSlam::Particles
       }
       return;
     }
+    double s_xy = 0.0, s_th = 0.0;
+    ModelSigmas(settings.motion, dx, dy, dtheta, &s_xy, &s_th);
     for (auto& part : m_particles) {
       ParticleState& p = *part.d;
       const double dth = dtheta + Normal(s_th) + p.heading_bias * ds;
@@ -588,7 +588,10 @@ bool BeaconSlam::Odometry(int64_t utime, double dx, double dy, double dtheta,
         c[0] += f2 * s_xy * s_xy;
         c[4] += f2 * s_xy * s_xy;
         c[8] += f2 * s_th * s_th;
-        SemiDefiniteCholesky(c, 1e-9 * std::max({c[0], c[4], c[8]}), &lower);
+        std::array<double, 9> floored{};
+        if (SemiDefiniteCholesky(c, 1e-9 * std::max({c[0], c[4], c[8]}), &floored)) {
+          lower = floored;
+        }
       }
       reported = true;
       ++counters_.odometry_covariance_used;
