@@ -85,15 +85,15 @@ Pose2 Compose(const Pose2& a, double dx, double dy, double dtheta) {
 bool SemiDefiniteCholesky(const std::array<double, 9>& c, double tol, std::array<double, 9>* l) {
   std::array<double, 9>& L = *l;
   L.fill(0.0);
-  for (int j = 0; j < 3; ++j) {
+  for (size_t j = 0; j < 3; ++j) {
     double d = c[4 * j];
-    for (int k = 0; k < j; ++k) d -= L[3 * j + k] * L[3 * j + k];
+    for (size_t k = 0; k < j; ++k) d -= L[3 * j + k] * L[3 * j + k];
     if (d < -tol) return false;
     const bool zero_pivot = d <= tol;
     if (!zero_pivot) L[4 * j] = std::sqrt(d);
-    for (int i = j + 1; i < 3; ++i) {
+    for (size_t i = j + 1; i < 3; ++i) {
       double r = c[3 * i + j];
-      for (int k = 0; k < j; ++k) r -= L[3 * i + k] * L[3 * j + k];
+      for (size_t k = 0; k < j; ++k) r -= L[3 * i + k] * L[3 * j + k];
       if (zero_pivot) {
         if (r * r > tol * std::max(c[4 * i], 0.0)) return false;
       } else {
@@ -545,8 +545,8 @@ ReportedCovariance CheckReportedCovariance(const std::array<double, 9>& c) {
   }
   const double scale = std::max({std::fabs(c[0]), std::fabs(c[4]), std::fabs(c[8])});
   const double tol = 1e-9 * scale;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < i; ++j) {
+  for (size_t i = 0; i < 3; ++i) {
+    for (size_t j = 0; j < i; ++j) {
       if (std::fabs(c[3 * i + j] - c[3 * j + i]) > tol) return r;
     }
   }
