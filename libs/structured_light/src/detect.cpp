@@ -50,7 +50,7 @@ std::optional<double> ParabolaVertex(const double* x, const double* y, int n) {
 
 // Region statistics on one column `I` of `n` rows (see the header for the definitions). `cum`:
 // prefix sums of I over the rows around the region (cum[b] - cum[a] = I[a] + ... + I[b - 1]).
-Region Measure(const float* I, const int64_t* cum, int n, int begin, int end, int peak,
+Region Measure(const float* I, const int32_t* cum, int n, int begin, int end, int peak,
                const DetectorSettings& s) {
   Region r;
   r.begin = begin;
@@ -141,9 +141,24 @@ Region Measure(const float* I, const int64_t* cum, int n, int begin, int end, in
 // Splits the run [a, b) of rows above the threshold into lobes: from its highest row not yet
 // taken, outwards while the value does not rise more than valley_depth * (I_p - threshold) above
 // the lowest value met on that side; repeated on the rows left.
-void Lobes(const float* I, const int64_t* cum, int n, int a, int b, const DetectorSettings& s,
+void Lobes(const float* I, const int32_t* cum, int n, int a, int b, const DetectorSettings& s,
            std::vector<Region>* out, std::vector<uint8_t>* taken) {
-  std::fill(taken->begin() + a, taken->begin() + b, 0);
+  {
+    // The first lobe: nothing is taken yet. Most runs are one lobe: then no bookkeeping.
+    int p = a;
+    for (int v = a + 1; v < b; ++v)
+      if (I[v] > I[p]) p = v;
+    const float tol = static_cast<float>(s.valley_depth * (I[p] - s.threshold));
+    int lo = p, hi = p;
+    float m = I[p];
+    while (lo > a && I[lo - 1] <= m + tol) m = std::min(m, I[--lo]);
+    m = I[p];
+    while (hi < b - 1 && I[hi + 1] <= m + tol) m = std::min(m, I[++hi]);
+    out->push_back(Measure(I, cum, n, lo, hi + 1, p, s));
+    if (lo == a && hi == b - 1) return;
+    std::fill(taken->begin() + a, taken->begin() + b, 0);
+    std::fill(taken->begin() + lo, taken->begin() + hi + 1, 1);
+  }
   for (;;) {
     int p = -1;
     for (int v = a; v < b; ++v)
@@ -305,10 +320,10 @@ struct StripeDetector::Scratch {
     int u, begin, end;
   };
   std::vector<Run> runs, by_column;
-  std::vector<Region> candidates, lobes;
-  std::vector<double> column_max, peaks, unary, value, null_value, first, near;
+  std::vector<Region> candidates;
+  std::vector<double> column_max, peaks, unary, value, null_value, first, near, base;
   std::vector<float> col;
-  std::vector<int64_t> cum;
+  std::vector<int32_t> cum;  // at most 255 * rows: exact
   IntensityImage intensity;
 };
 
@@ -430,11 +445,10 @@ void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, co
   column_max.assign(W, 0);
   std::vector<float>& col = z.col;
   col.resize(H);
-  std::vector<int64_t>& cum = z.cum;
+  std::vector<int32_t>& cum = z.cum;
   cum.resize(H + 1);
   std::vector<uint8_t>& taken = z.taken;
   taken.resize(H);
-  std::vector<Region>& lobes = z.lobes;
   for (int u = 0; u < W; ++u) {
     const size_t c0 = candidates.size();
     const bool any = first_run[u + 1] > first_run[u];
@@ -455,11 +469,17 @@ void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, co
         cum[v + 1] = cum[v] + *p;
       }
       gathered_end = std::max(gathered_end, b);
-      lobes.clear();
-      Lobes(col.data(), cum.data(), H, run.begin, run.end, s, &lobes, &taken);
-      for (const Region& r : lobes)
-        if (!gate || (r.centre >= (*gate)[u].first && r.centre <= (*gate)[u].second))
-          candidates.push_back(r);
+      const size_t l0 = candidates.size();
+      Lobes(col.data(), cum.data(), H, run.begin, run.end, s, &candidates, &taken);
+      if (gate) {
+        // Only the lobes inside the gate stay, in order.
+        const auto [lo, hi] = (*gate)[u];
+        candidates.erase(std::remove_if(candidates.begin() + l0, candidates.end(),
+                                        [lo = lo, hi = hi](const Region& r) {
+                                          return !(r.centre >= lo && r.centre <= hi);
+                                        }),
+                         candidates.end());
+      }
     }
     if (static_cast<int>(candidates.size() - c0) > s.max_regions) {
       std::partial_sort(
@@ -476,15 +496,23 @@ void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, co
       ++d.gated;
   }
   auto n_candidates = [&](int u) { return first_candidate[u + 1] - first_candidate[u]; };
-  auto choose = [&](int u, const std::optional<double>& ref) -> const Region* {
-    const Region* best = nullptr;
-    double best_score = 0;
+  // Score(candidate, column_max, s, ref): the part without the continuity term (`base`, computed
+  // once per candidate by the neighbours' passes) minus the continuity term, as Score forms it.
+  std::vector<double>& base = z.base;
+  auto score = [&](int i, const std::optional<double>& ref) {
+    double sc = base[i];
+    if (ref)
+      sc -= s.continuity_weight *
+            std::min(1.0, std::abs(candidates[i].centre - *ref) / s.continuity_px);
+    return sc;
+  };
+  auto choose = [&](int u, const std::optional<double>& ref, double* best_score) -> int {
+    int best = -1;
     for (int i = first_candidate[u]; i < first_candidate[u + 1]; ++i) {
-      const Region& r = candidates[i];
-      const double sc = Score(r, column_max[u], s, ref);
-      if (!best || sc > best_score) {
-        best = &r;
-        best_score = sc;
+      const double sc = score(i, ref);
+      if (best < 0 || sc > *best_score) {
+        best = i;
+        *best_score = sc;
       }
     }
     return best;
@@ -581,8 +609,14 @@ void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, co
   // Pass 1: no continuity. Pass 2: continuity to the median of the neighbours' first choices.
   std::vector<double>& first = z.first;
   first.assign(W, std::nan(""));
+  base.resize(candidates.size());
   for (int u = 0; u < W; ++u)
-    if (const Region* r = choose(u, std::nullopt)) first[u] = r->centre;
+    for (int i = first_candidate[u]; i < first_candidate[u + 1]; ++i)
+      base[i] = Score(candidates[i], column_max[u], s, std::nullopt);
+  for (int u = 0; u < W; ++u) {
+    double sc = 0;
+    if (const int i = choose(u, std::nullopt, &sc); i >= 0) first[u] = candidates[i].centre;
+  }
   std::vector<double>& near = z.near;
   for (int u = 0; u < W; ++u) {
     if (n_candidates(u) == 0) continue;
@@ -597,8 +631,9 @@ void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, co
         ref = near[near.size() / 2];
       }
     }
-    const Region* r = choose(u, ref);
-    emit(u, *r, Score(*r, column_max[u], s, ref));
+    double sc = 0;
+    const int i = choose(u, ref, &sc);
+    emit(u, candidates[i], sc);
   }
 }
 

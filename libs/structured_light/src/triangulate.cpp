@@ -59,7 +59,10 @@ std::optional<StripePoint> Triangulator::FromRay(const Eigen::Vector2d& pixel,
   p.camera = t * ray;
   p.profile = plane_.ToProfile(p.camera);
   const Eigen::Matrix3d& R = plane_.rotation();
-  p.resolution_m = std::hypot(R.row(0).dot(dX_dv), R.row(2).dot(dX_dv));
+  // sqrt(a^2 + b^2), not std::hypot (correctly rounded in glibc, several times slower): within
+  // an ulp or two, and metres per pixel neither overflow nor underflow a double here.
+  const double ra = R.row(0).dot(dX_dv), rb = R.row(2).dot(dX_dv);
+  p.resolution_m = std::sqrt(ra * ra + rb * rb);
   if (status) *status = PointStatus::kOk;
   return p;
 }
