@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -48,15 +49,62 @@ std::optional<double> ParabolaVertex(const double* x, const double* y, int n) {
   return v;
 }
 
-// Region statistics on one column `I` of `n` rows (see the header for the definitions). `cum`:
-// prefix sums of I over the rows around the region (cum[b] - cum[a] = I[a] + ... + I[b - 1]).
-Region Measure(const float* I, const int32_t* cum, int n, int begin, int end, int peak,
-               const DetectorSettings& s) {
+// 32 bytes in a vector register (GCC's and Clang's vector extension: SSE2 or AVX2/AVX-512 as
+// the target has them).
+typedef uint8_t V32 __attribute__((vector_size(32)));
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// One image column read in place: I[v] is the value of row v (as a float, exact for 8 bits), and
+// Sum(a, b) = I[a] + ... + I[b - 1] (an integer: exact).
+struct Column {
+  const uint8_t* p;
+  size_t stride;
+  float operator[](int v) const { return p[static_cast<size_t>(v) * stride]; }
+  int Sum(int a, int b) const {
+    int sum = 0;
+    for (const uint8_t* q = p + static_cast<size_t>(a) * stride; a < b; ++a, q += stride) sum += *q;
+    return sum;
+  }
+};
+
+// The centroid of I above max(threshold, the line through I[a - 1] and I[b + 1]) over the rows
+// [a, b] (Measure's centre; `peak` when nothing is above).
+double Centroid(const Column& I, int n, int a, int b, int peak, double threshold) {
+  double sw = 0, swv = 0;
+  const double ea = a > 0 ? I[a - 1] : threshold, eb = b < n - 1 ? I[b + 1] : threshold;
+  if (ea <= threshold && eb <= threshold) {
+    // The line stays at or below max(ea, eb) (in floating point too): the threshold rules.
+    for (int v = a; v <= b; ++v) {
+      const double w = I[v] - threshold;
+      if (w <= 0) continue;
+      sw += w;
+      swv += w * v;
+    }
+  } else {
+    for (int v = a; v <= b; ++v) {
+      const double line = ea + (eb - ea) * (v - a + 1) / double(b - a + 2);
+      const double w = I[v] - std::max<double>(threshold, line);
+      if (w <= 0) continue;
+      sw += w;
+      swv += w * v;
+    }
+  }
+  return sw > 0 ? swv / sw : peak;
+}
+
+// Region statistics on one column `I` of `n` rows (see the header for the definitions).
+Region Measure(const Column& I, int n, int begin, int end, int peak, const DetectorSettings& s) {
   Region r;
   r.begin = begin;
   r.end = end;
   r.peak = peak;
   r.peak_value = I[peak];
+  // The centroid's window for the expected width, computed first: it does not wait for the
+  // background and the width, and it is the window in most regions (a narrow region clips it).
+  const int h0 = static_cast<int>(std::ceil(s.expected_width_px));
+  const int a0 = std::max(begin, peak - h0), b0 = std::min(end - 1, peak + h0);
+  const double centre0 = Centroid(I, n, a0, b0, peak, s.threshold);
   // Background: the lower of the mean levels just above and just below the region (one side may
   // hold a neighbouring lobe).
   const int m = static_cast<int>(std::ceil(s.background_margin_px));
@@ -66,7 +114,7 @@ Region Measure(const float* I, const int32_t* cum, int n, int begin, int end, in
        {std::pair<int, int>{std::max(0, begin - gap - m), std::max(0, begin - gap)},
         std::pair<int, int>{std::min(n, end + gap), std::min(n, end + gap + m)}}) {
     if (b <= a) continue;
-    const double sum = static_cast<double>(cum[b] - cum[a]);  // integers: exact
+    const double sum = static_cast<double>(I.Sum(a, b));  // an integer: exact
     bg = std::min(bg, sum / (b - a));
   }
   r.background = bg;
@@ -115,34 +163,19 @@ Region Measure(const float* I, const int32_t* cum, int n, int begin, int end, in
   // pedestal (a wide reflection close by) tilts that line instead of pulling the centre.
   const int h = static_cast<int>(std::ceil(std::max(s.expected_width_px, r.width)));
   const int a = std::max(begin, peak - h), b = std::min(end - 1, peak + h);
-  double sw = 0, swv = 0;
-  const double ea = a > 0 ? I[a - 1] : s.threshold, eb = b < n - 1 ? I[b + 1] : s.threshold;
-  if (ea <= s.threshold && eb <= s.threshold) {
-    // The line stays at or below max(ea, eb) (in floating point too): the threshold rules.
-    for (int v = a; v <= b; ++v) {
-      const double w = I[v] - s.threshold;
-      if (w <= 0) continue;
-      sw += w;
-      swv += w * v;
-    }
-  } else {
-    for (int v = a; v <= b; ++v) {
-      const double line = ea + (eb - ea) * (v - a + 1) / double(b - a + 2);
-      const double w = I[v] - std::max<double>(s.threshold, line);
-      if (w <= 0) continue;
-      sw += w;
-      swv += w * v;
-    }
-  }
-  r.centre = sw > 0 ? swv / sw : peak;
+  r.centre = a == a0 && b == b0 ? centre0 : Centroid(I, n, a, b, peak, s.threshold);
   return r;
 }
 
 // Splits the run [a, b) of rows above the threshold into lobes: from its highest row not yet
 // taken, outwards while the value does not rise more than valley_depth * (I_p - threshold) above
 // the lowest value met on that side; repeated on the rows left.
-void Lobes(const float* I, const int32_t* cum, int n, int a, int b, const DetectorSettings& s,
-           std::vector<Region>* out, std::vector<uint8_t>* taken) {
+// Only the lobes whose centre lies in [gate_lo, gate_hi] go to `out`, in order.
+void Lobes(const Column& I, int n, int a, int b, const DetectorSettings& s, double gate_lo,
+           double gate_hi, std::vector<Region>* out, std::vector<uint8_t>* taken) {
+  auto keep = [&](const Region& r) {
+    if (r.centre >= gate_lo && r.centre <= gate_hi) out->push_back(r);
+  };
   {
     // The first lobe: nothing is taken yet. Most runs are one lobe: then no bookkeeping.
     int p = a;
@@ -154,7 +187,7 @@ void Lobes(const float* I, const int32_t* cum, int n, int a, int b, const Detect
     while (lo > a && I[lo - 1] <= m + tol) m = std::min(m, I[--lo]);
     m = I[p];
     while (hi < b - 1 && I[hi + 1] <= m + tol) m = std::min(m, I[++hi]);
-    out->push_back(Measure(I, cum, n, lo, hi + 1, p, s));
+    keep(Measure(I, n, lo, hi + 1, p, s));
     if (lo == a && hi == b - 1) return;
     std::fill(taken->begin() + a, taken->begin() + b, 0);
     std::fill(taken->begin() + lo, taken->begin() + hi + 1, 1);
@@ -171,7 +204,7 @@ void Lobes(const float* I, const int32_t* cum, int n, int a, int b, const Detect
     m = I[p];
     while (hi < b - 1 && !(*taken)[hi + 1] && I[hi + 1] <= m + tol) m = std::min(m, I[++hi]);
     std::fill(taken->begin() + lo, taken->begin() + hi + 1, 1);
-    out->push_back(Measure(I, cum, n, lo, hi + 1, p, s));
+    keep(Measure(I, n, lo, hi + 1, p, s));
   }
 }
 
@@ -314,7 +347,7 @@ bool DetectorSettings::IsValid(std::string* error) const {
 }
 
 struct StripeDetector::Scratch {
-  std::vector<uint8_t> in_run, change, taken;
+  std::vector<uint8_t> in_run, taken;
   std::vector<int> start, first_run, next, first_candidate, pred, null_pred;
   struct Run {
     int u, begin, end;
@@ -322,8 +355,6 @@ struct StripeDetector::Scratch {
   std::vector<Run> runs, by_column;
   std::vector<Region> candidates;
   std::vector<double> column_max, peaks, unary, value, null_value, first, near, base;
-  std::vector<float> col;
-  std::vector<int32_t> cum;  // at most 255 * rows: exact
   IntensityImage intensity;
 };
 
@@ -380,42 +411,47 @@ void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, co
   const int Wp = (W + 7) / 8 * 8;
   using Run = Scratch::Run;
   std::vector<uint8_t>& in_run = z.in_run;
-  std::vector<uint8_t>& change = z.change;
   std::vector<int>& start = z.start;
   in_run.assign(Wp, 0);
-  change.assign(Wp, 0);
   start.assign(W, 0);
   std::vector<Run>& runs = z.runs;
   runs.clear();
+  // The columns whose state changes at row v: one byte each (0 or 1) in the word w of the columns
+  // u0 .. u0 + 7; a run starts or ends there.
+  auto changes = [&](uint64_t w, int u0, int v) {
+    while (w) {
+      const int u = u0 + (__builtin_ctzll(w) >> 3);
+      w &= w - 1;
+      if (!in_run[u]) {
+        in_run[u] = 1;
+        start[u] = v;
+      } else {
+        in_run[u] = 0;
+        runs.push_back({u, start[u], v});
+      }
+    }
+  };
+  const V32 tv = V32{} + static_cast<uint8_t>(t8);
   for (int v = 0; v < H; ++v) {
     const uint8_t* row = data + static_cast<size_t>(v) * stride;
-    uint8_t* ch = change.data();
-    const uint8_t* ir = in_run.data();
-    for (int u = 0; u < W; ++u) ch[u] = static_cast<uint8_t>((row[u] > t8) ^ ir[u]);
-    for (int u0 = 0; u0 < W; u0 += 8) {
-      // Most of a row has no change: skip 64 columns at a time.
-      if ((u0 & 63) == 0 && u0 + 64 <= Wp) {
-        uint64_t block[8];
-        std::memcpy(block, ch + u0, 64);
-        if (!(block[0] | block[1] | block[2] | block[3] | block[4] | block[5] | block[6] |
-              block[7])) {
-          u0 += 56;
-          continue;
-        }
-      }
-      uint64_t w;
-      std::memcpy(&w, ch + u0, 8);
-      while (w) {
-        const int u = u0 + (__builtin_ctzll(w) >> 3);
-        w &= w - 1;
-        if (!in_run[u]) {
-          in_run[u] = 1;
-          start[u] = v;
-        } else {
-          in_run[u] = 0;
-          runs.push_back({u, start[u], v});
-        }
-      }
+    int u0 = 0;
+    // 32 columns at a time: the comparison and the change in vector registers; most blocks have
+    // no change.
+    for (; u0 + 32 <= W; u0 += 32) {
+      V32 x, ir;
+      std::memcpy(&x, row + u0, 32);
+      std::memcpy(&ir, in_run.data() + u0, 32);
+      const V32 c = (reinterpret_cast<V32>(x > tv) & 1) ^ ir;
+      uint64_t w[4];
+      std::memcpy(w, &c, 32);
+      if (!(w[0] | w[1] | w[2] | w[3])) continue;
+      for (int k = 0; k < 4; ++k) changes(w[k], u0 + 8 * k, v);
+    }
+    for (; u0 < W; u0 += 8) {
+      uint64_t w = 0;
+      for (int i = 0; i < 8 && u0 + i < W; ++i)
+        w |= static_cast<uint64_t>((row[u0 + i] > t8) ^ in_run[u0 + i]) << (8 * i);
+      changes(w, u0, v);
     }
   }
   for (int u = 0; u < W; ++u)
@@ -432,54 +468,27 @@ void StripeDetector::Detect(const uint8_t* data, int W, int H, size_t stride, co
     next.assign(first_run.begin(), first_run.end() - 1);
     for (const Run& r : runs) by_column[next[r.u]++] = r;
   }
-  // Per column, the lobes of each run, measured on the rows around it only: Measure reads at most
-  // gap + margin rows beyond a region (the background); the width, the centre window and its
-  // baseline one row beyond it.
-  const int reach = static_cast<int>(std::ceil(0.5 * s.expected_width_px)) +
-                    static_cast<int>(std::ceil(s.background_margin_px)) + 1;
+  // Per column, the lobes of each run, read in the image where they lie (no copy of the column:
+  // Measure reads the region, a row beyond it and the background rows).
   std::vector<Region>& candidates = z.candidates;  // of column u: [first_candidate[u], +1)
   candidates.clear();
   std::vector<int>& first_candidate = z.first_candidate;
   first_candidate.assign(W + 1, 0);
   std::vector<double>& column_max = z.column_max;
   column_max.assign(W, 0);
-  std::vector<float>& col = z.col;
-  col.resize(H);
-  std::vector<int32_t>& cum = z.cum;
-  cum.resize(H + 1);
   std::vector<uint8_t>& taken = z.taken;
   taken.resize(H);
   for (int u = 0; u < W; ++u) {
     const size_t c0 = candidates.size();
     const bool any = first_run[u + 1] > first_run[u];
-    int gathered_end = -1;
+    const Column column{data + u, stride};
     for (int k = first_run[u]; k < first_run[u + 1]; ++k) {
       const Run& run = by_column[k];
-      // The rows [a, b) around the run, gathered once per column (a run close to the one before
-      // it shares rows with it), with their prefix sums; the runs come in row order.
-      const int a = std::max(0, run.begin - reach), b = std::min(H, run.end + reach);
-      int v = a;
-      if (a < gathered_end) {
-        v = gathered_end;
-      } else {
-        cum[a] = 0;
-      }
-      for (const uint8_t* p = data + static_cast<size_t>(v) * stride + u; v < b; ++v, p += stride) {
-        col[v] = *p;
-        cum[v + 1] = cum[v] + *p;
-      }
-      gathered_end = std::max(gathered_end, b);
-      const size_t l0 = candidates.size();
-      Lobes(col.data(), cum.data(), H, run.begin, run.end, s, &candidates, &taken);
-      if (gate) {
-        // Only the lobes inside the gate stay, in order.
-        const auto [lo, hi] = (*gate)[u];
-        candidates.erase(std::remove_if(candidates.begin() + l0, candidates.end(),
-                                        [lo = lo, hi = hi](const Region& r) {
-                                          return !(r.centre >= lo && r.centre <= hi);
-                                        }),
-                         candidates.end());
-      }
+      if (gate)
+        Lobes(column, H, run.begin, run.end, s, (*gate)[u].first, (*gate)[u].second, &candidates,
+              &taken);
+      else
+        Lobes(column, H, run.begin, run.end, s, -kInf, kInf, &candidates, &taken);
     }
     if (static_cast<int>(candidates.size() - c0) > s.max_regions) {
       std::partial_sort(

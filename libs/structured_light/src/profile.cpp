@@ -15,6 +15,15 @@ const DetectorSettings& ValidDetectorSettings(const ProfileSettings& s) {
   return s.detector;
 }
 
+// std::lround (half away from zero) without the library call: the truncation and the exact
+// fractional part x - t (|x| < 2^62). Beyond that, std::lround.
+long RoundHalfAway(double x) {
+  if (!(std::abs(x) < 4.0e18)) return std::lround(x);
+  const long t = static_cast<long>(x);
+  const double f = x - static_cast<double>(t);
+  return t + (f >= 0.5) - (f <= -0.5);
+}
+
 }  // namespace
 
 bool ProfileSettings::IsValid(std::string* error) const {
@@ -115,7 +124,7 @@ bool ProfileBuilder::MakePoint(int width, int height, const Eigen::Vector2d& raw
     ++p->masked;
     return false;
   }
-  const long ur = std::lround(raw.x()), vr = std::lround(raw.y());
+  const long ur = RoundHalfAway(raw.x()), vr = RoundHalfAway(raw.y());
   if (ur < 0 || ur >= width || vr < 0 || vr >= height ||
       !mask_.at(static_cast<int>(ur), static_cast<int>(vr))) {
     ++p->masked;
