@@ -30,6 +30,7 @@
 #include "apps_test_util.h"
 #include "civnav/runtime/validate.h"
 #include "log_events.h"
+#include "valid_messages.h"
 
 namespace civnav {
 namespace {
@@ -44,15 +45,10 @@ std::vector<Event> ReadLog(const std::string& path) { return apps_test::ReadEven
 
 template <class T>
 std::vector<T> Decode(const std::vector<Event>& events, const std::string& channel) {
-  std::vector<T> out;
-  for (const auto& e : events) {
-    if (e.channel != channel) continue;
-    T m;
-    EXPECT_EQ(m.decode(e.data.data(), 0, static_cast<int>(e.data.size())),
-              static_cast<int>(e.data.size()));
-    EXPECT_EQ(runtime::Validate(m), "") << channel;
-    EXPECT_EQ(m.utime, e.timestamp) << channel;
-    out.push_back(m);
+  const std::vector<T> out = apps_test::ValidMessages<T>(events, channel);
+  size_t i = 0;
+  for (const auto& e : events) {  // each event stamped with its message's utime
+    if (e.channel == channel) EXPECT_EQ(out[i++].utime, e.timestamp) << channel;
   }
   return out;
 }
